@@ -1,0 +1,98 @@
+//! `raps presets` and `raps params`.
+
+use super::{ModelArgs, load_cycle};
+use crate::cycle;
+use crate::design::Design;
+use crate::params::{Params, VEHICLES};
+use anyhow::Result;
+use clap::Args;
+use serde_json::json;
+
+pub fn presets() -> Result<()> {
+    let p = Params::defaults();
+    println!("vehicles:");
+    for (name, _) in VEHICLES {
+        println!("  {name}");
+    }
+    println!("battery banks (n_min for the 1100 W reefer):");
+    println!(
+        "  {:<14} {:<10} {:>6} {:>7} {:>6} {:>7} {:>5} {:>5}",
+        "name", "chemistry", "V", "Ah", "kg", "$", "DOD", "n_min"
+    );
+    for b in &p.banks.bank {
+        println!(
+            "  {:<14} {:<10} {:>6.1} {:>7.1} {:>6.2} {:>7.0} {:>5.2} {:>5}",
+            b.name, b.chemistry, b.nominal_v, b.capacity_ah, b.mass_kg, b.price_usd, b.dod_max, b.min_banks(1100.0)
+        );
+    }
+    println!("drive cycles:");
+    for name in cycle::shipped_names() {
+        let c = cycle::load(name)?;
+        println!(
+            "  {:<18} {:>6.0} s {:>7.1} km  max {:>6.1} km/h  stopped {:>4.1} %",
+            name,
+            c.duration_s(),
+            c.distance_km(),
+            c.max_speed_kmh(),
+            100.0 * c.stopped_s() / c.duration_s()
+        );
+    }
+    println!("service loads:");
+    for (name, _) in cycle::service::SHIPPED {
+        println!("  {name}");
+    }
+    println!("  none");
+    Ok(())
+}
+
+#[derive(Debug, Args)]
+pub struct ParamsArgs {
+    /// Drive cycle to describe (name or path).
+    #[arg(long, default_value = "industry_partner")]
+    pub cycle: String,
+    /// A design to resolve as well.
+    #[arg(long)]
+    pub design: Option<String>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+pub fn params(a: &ParamsArgs) -> Result<()> {
+    let params = a.model.params()?;
+    let c = load_cycle(&a.cycle)?;
+    let service = a.model.service()?;
+    let design = a.design.as_deref().map(|s| Design::parse(s, &params.banks)).transpose()?;
+    let design_json = design.map(|d| {
+        let b = &params.banks.bank[d.bank];
+        json!({
+            "bank": b.name,
+            "banks": d.banks,
+            "soc_low": d.soc_low,
+            "soc_high": d.soc_high,
+        })
+    });
+    let service_kind = match &service.kind {
+        cycle::service::ServiceKind::Periodic(p) => json!({"periodic": p.iter().map(|(w, s)| json!({"power_w": w, "duration_s": s})).collect::<Vec<_>>()}),
+        cycle::service::ServiceKind::Trace(t) => json!({"trace_samples": t.len()}),
+    };
+    let out = json!({
+        "raps_version": env!("CARGO_PKG_VERSION"),
+        "vehicle": params.vehicle,
+        "banks": params.banks,
+        "economics": params.economics,
+        "cycle": {
+            "name": c.name,
+            "source": c.source,
+            "dt_s": c.dt_s,
+            "samples": c.speed_mps.len(),
+            "duration_s": c.duration_s(),
+            "distance_km": c.distance_km(),
+            "has_grade": !c.grade.is_empty(),
+            "notices": c.notices,
+        },
+        "service_load": { "name": service.name, "source": service.source, "kind": service_kind },
+        "design": design_json,
+    });
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}

@@ -1,0 +1,193 @@
+//! Composite days: a declarative list of segments that the loader expands (MODEL.md §2).
+//!
+//! ```toml
+//! name = "industry_partner"
+//! description = "30 min highway, five 5-min stops with city driving between, highway back"
+//! segments = [
+//!   { cycle = "hwfet", repeat = 3 },
+//!   { group = [ { cycle = "nycc" }, { idle_s = 300 } ], repeat = 5 },
+//!   { cycle = "hwfet", repeat = 2 },
+//! ]
+//! ```
+//!
+//! A segment is exactly one of `cycle` (a shipped name or a path relative to this file),
+//! `idle_s` (standing still for that many seconds: `s + 1` zero samples) or `group` (a nested
+//! list), with an optional `repeat` (default 1). Joining drops the leading sample of each
+//! following segment, so durations add; segments must meet at the same speed.
+
+use super::DriveCycle;
+use crate::error::{InputError, toml_error};
+use serde::Deserialize;
+use std::path::Path;
+use toml::Spanned;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CompositeFile {
+    name: Option<String>,
+    #[allow(dead_code)]
+    description: Option<String>,
+    segments: Vec<Spanned<Segment>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Segment {
+    cycle: Option<String>,
+    idle_s: Option<i64>,
+    group: Option<Vec<Spanned<Segment>>>,
+    repeat: Option<i64>,
+}
+
+/// Parses and expands a composite day.
+pub fn parse(file: &str, text: &str, base: Option<&Path>) -> Result<DriveCycle, InputError> {
+    let parsed: CompositeFile = toml::from_str(text).map_err(|e| toml_error(file, text, &e))?;
+    let name = parsed.name.clone().unwrap_or_else(|| {
+        Path::new(file)
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| file.to_string())
+    });
+    if parsed.segments.is_empty() {
+        return Err(InputError::file(
+            file,
+            "field `segments`: expected at least one segment",
+        ));
+    }
+    let mut out: Vec<f64> = Vec::new();
+    let mut grade: Vec<f64> = Vec::new();
+    let mut any_grade = false;
+    let mut notices = Vec::new();
+    expand(
+        file,
+        text,
+        base,
+        &parsed.segments,
+        &mut out,
+        &mut grade,
+        &mut any_grade,
+        &mut notices,
+        0,
+    )?;
+    if out.len() < 2 {
+        return Err(InputError::file(file, "expands to fewer than 2 samples"));
+    }
+    Ok(DriveCycle {
+        name,
+        source: file.to_string(),
+        dt_s: 1.0,
+        speed_mps: out,
+        grade: if any_grade { grade } else { Vec::new() },
+        notices,
+    })
+}
+
+fn line_of(text: &str, offset: usize) -> u64 {
+    text[..offset.min(text.len())].matches('\n').count() as u64 + 1
+}
+
+#[allow(clippy::too_many_arguments)]
+fn expand(
+    file: &str,
+    text: &str,
+    base: Option<&Path>,
+    segments: &[Spanned<Segment>],
+    out: &mut Vec<f64>,
+    grade: &mut Vec<f64>,
+    any_grade: &mut bool,
+    notices: &mut Vec<String>,
+    depth: usize,
+) -> Result<(), InputError> {
+    if depth > 16 {
+        return Err(InputError::file(file, "groups nested deeper than 16 levels"));
+    }
+    for seg in segments {
+        let line = line_of(text, seg.span().start);
+        let s = seg.get_ref();
+        let repeat = s.repeat.unwrap_or(1);
+        if repeat < 1 {
+            return Err(InputError::field(
+                file,
+                line,
+                "repeat",
+                format!("expected an integer ≥ 1, found {repeat}"),
+            ));
+        }
+        let kinds = s.cycle.is_some() as u8 + s.idle_s.is_some() as u8 + s.group.is_some() as u8;
+        if kinds != 1 {
+            return Err(InputError::field(
+                file,
+                line,
+                "segment",
+                "expected exactly one of `cycle`, `idle_s` or `group`",
+            ));
+        }
+        for _ in 0..repeat {
+            if let Some(g) = &s.group {
+                expand(file, text, base, g, out, grade, any_grade, notices, depth + 1)?;
+                continue;
+            }
+            let piece = if let Some(c) = &s.cycle {
+                super::load_with_base(c, base).map_err(|e| match e {
+                    InputError::UnknownName { known, .. } => InputError::field(
+                        file,
+                        line,
+                        "cycle",
+                        format!("unknown cycle `{c}`: expected one of {known}, or a path relative to this file"),
+                    ),
+                    other => other,
+                })?
+            } else {
+                let secs = s.idle_s.unwrap_or(0);
+                if secs < 1 {
+                    return Err(InputError::field(
+                        file,
+                        line,
+                        "idle_s",
+                        format!("expected a whole number of seconds ≥ 1, found {secs}"),
+                    ));
+                }
+                DriveCycle::idle(secs as usize)
+            };
+            notices.extend(piece.notices.iter().cloned());
+            append(file, line, out, grade, any_grade, &piece)?;
+        }
+    }
+    Ok(())
+}
+
+fn append(
+    file: &str,
+    line: u64,
+    out: &mut Vec<f64>,
+    grade: &mut Vec<f64>,
+    any_grade: &mut bool,
+    piece: &DriveCycle,
+) -> Result<(), InputError> {
+    let skip = if let Some(&last) = out.last() {
+        let first = piece.speed_mps[0];
+        if (first - last).abs() > 0.01 {
+            return Err(InputError::field(
+                file,
+                line,
+                "cycle",
+                format!(
+                    "`{}` starts at {first:.3} m/s but the day so far ends at {last:.3} m/s: expected segments to meet at the same speed",
+                    piece.name
+                ),
+            ));
+        }
+        1
+    } else {
+        0
+    };
+    let g: Vec<f64> = if piece.grade.is_empty() {
+        vec![0.0; piece.speed_mps.len()]
+    } else {
+        *any_grade = true;
+        piece.grade.clone()
+    };
+    out.extend_from_slice(&piece.speed_mps[skip..]);
+    grade.extend_from_slice(&g[skip..]);
+    Ok(())
+}

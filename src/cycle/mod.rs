@@ -1,0 +1,161 @@
+//! Drive cycles and service-load cycles (MODEL.md §1–§3).
+//!
+//! - [`DriveCycle`]: 1 Hz speed trace (m/s) with an optional road grade, loaded from a CSV
+//!   trace ([`trace`]) or expanded from a declarative composite day ([`composite`]).
+//! - [`ServiceLoad`]: the auxiliary (reefer) electrical load per second ([`service`]).
+//!
+//! Shipped cycles live in `cycles/` and are embedded in the binary; any argument that is not a
+//! shipped name is read as a path.
+
+pub mod composite;
+pub mod service;
+pub mod trace;
+
+use crate::error::InputError;
+use std::path::Path;
+
+pub use service::ServiceLoad;
+
+/// Speed threshold (m/s) below which a sample counts as standing still (MODEL.md §1).
+pub const STOP_SPEED_MPS: f64 = 0.01;
+
+/// A drive cycle on a uniform time grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriveCycle {
+    /// Name (shipped name or file stem).
+    pub name: String,
+    /// Where it came from (shipped file or user path), for reports.
+    pub source: String,
+    /// Sample spacing in seconds (1 s after loading).
+    pub dt_s: f64,
+    /// Speed samples `v_0..v_n` in m/s.
+    pub speed_mps: Vec<f64>,
+    /// Road grade per sample (rise over run); empty when the cycle has none.
+    pub grade: Vec<f64>,
+    /// Things the loader did that a user should know (resampling, …).
+    pub notices: Vec<String>,
+}
+
+impl DriveCycle {
+    /// Number of steps (samples − 1).
+    pub fn steps(&self) -> usize {
+        self.speed_mps.len().saturating_sub(1)
+    }
+
+    /// Duration in seconds.
+    pub fn duration_s(&self) -> f64 {
+        self.steps() as f64 * self.dt_s
+    }
+
+    /// Distance in km: Σ v̄·dt over the steps (trapezoid, MODEL.md §1).
+    pub fn distance_km(&self) -> f64 {
+        self.speed_mps
+            .windows(2)
+            .map(|w| 0.5 * (w[0] + w[1]) * self.dt_s)
+            .sum::<f64>()
+            / 1000.0
+    }
+
+    /// Grade (rise over run) between samples k−1 and k: the mean of the two samples.
+    pub fn step_grade(&self, k: usize) -> f64 {
+        if self.grade.is_empty() {
+            0.0
+        } else {
+            0.5 * (self.grade[k - 1] + self.grade[k])
+        }
+    }
+
+    /// Maximum speed in km/h.
+    pub fn max_speed_kmh(&self) -> f64 {
+        self.speed_mps.iter().cloned().fold(0.0, f64::max) * 3.6
+    }
+
+    /// Seconds spent standing still (steps with both ends below [`STOP_SPEED_MPS`]).
+    pub fn stopped_s(&self) -> f64 {
+        self.speed_mps
+            .windows(2)
+            .filter(|w| w[0] < STOP_SPEED_MPS && w[1] < STOP_SPEED_MPS)
+            .count() as f64
+            * self.dt_s
+    }
+
+    /// A cycle of `s` seconds standing still: `s + 1` zero samples (MODEL.md §2).
+    pub fn idle(seconds: usize) -> DriveCycle {
+        DriveCycle {
+            name: format!("idle_{seconds}s"),
+            source: "idle".into(),
+            dt_s: 1.0,
+            speed_mps: vec![0.0; seconds + 1],
+            grade: Vec::new(),
+            notices: Vec::new(),
+        }
+    }
+}
+
+/// Shipped drive traces and composite days, embedded at build time.
+pub const SHIPPED_TRACES: &[(&str, &str)] = &[
+    ("udds", include_str!("../../cycles/udds.csv")),
+    ("ftp75", include_str!("../../cycles/ftp75.csv")),
+    ("hwfet", include_str!("../../cycles/hwfet.csv")),
+    ("nycc", include_str!("../../cycles/nycc.csv")),
+    ("us06", include_str!("../../cycles/us06.csv")),
+];
+
+/// Shipped composite days (MODEL.md §2).
+pub const SHIPPED_COMPOSITES: &[(&str, &str)] = &[
+    (
+        "industry_partner",
+        include_str!("../../cycles/industry_partner.toml"),
+    ),
+    ("general", include_str!("../../cycles/general.toml")),
+];
+
+/// Names of every shipped drive cycle.
+pub fn shipped_names() -> Vec<&'static str> {
+    SHIPPED_TRACES
+        .iter()
+        .chain(SHIPPED_COMPOSITES)
+        .map(|(n, _)| *n)
+        .collect()
+}
+
+/// Loads a drive cycle by shipped name or by path (`.csv` trace or `.toml` composite).
+pub fn load(name_or_path: &str) -> Result<DriveCycle, InputError> {
+    load_with_base(name_or_path, None)
+}
+
+/// Like [`load`], resolving relative paths against `base` (the folder of a composite file).
+pub(crate) fn load_with_base(
+    name_or_path: &str,
+    base: Option<&Path>,
+) -> Result<DriveCycle, InputError> {
+    if let Some((_, text)) = SHIPPED_TRACES.iter().find(|(n, _)| *n == name_or_path) {
+        return trace::parse(name_or_path, &format!("cycles/{name_or_path}.csv"), text);
+    }
+    if let Some((_, text)) = SHIPPED_COMPOSITES.iter().find(|(n, _)| *n == name_or_path) {
+        return composite::parse(&format!("cycles/{name_or_path}.toml"), text, None);
+    }
+    let path = match base {
+        Some(b) if Path::new(name_or_path).is_relative() => b.join(name_or_path),
+        _ => Path::new(name_or_path).to_path_buf(),
+    };
+    if !path.is_file() {
+        return Err(InputError::UnknownName {
+            what: "drive cycle",
+            name: name_or_path.to_string(),
+            known: shipped_names().join(", "),
+        });
+    }
+    let text = crate::error::read_text(&path)?;
+    let file = path.display().to_string();
+    let is_toml = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    if is_toml {
+        composite::parse(&file, &text, path.parent())
+    } else {
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| file.clone());
+        trace::parse(&stem, &file, &text)
+    }
+}

@@ -1,0 +1,266 @@
+//! Service (auxiliary) load cycles (MODEL.md §3).
+//!
+//! Two forms:
+//! - periodic phases in TOML (`phases = [{ power_w, duration_s }, …]`, repeating from t = 0),
+//!   the shipped default being `reefer_1100w` (1100 W for 600 s, 0 W for 300 s);
+//! - a per-second CSV with columns `time_s,power_w`, held from each sample to the next.
+//!
+//! The load of step k is its value at `t_{k−1}` (zero-order hold, MODEL.md §1).
+
+use crate::error::{InputError, read_text, toml_error};
+use serde::Deserialize;
+use std::path::Path;
+
+/// The shipped service loads.
+pub const SHIPPED: &[(&str, &str)] = &[(
+    "reefer_1100w",
+    include_str!("../../cycles/reefer_1100w.toml"),
+)];
+
+/// A service-load cycle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ServiceLoad {
+    pub name: String,
+    pub source: String,
+    pub kind: ServiceKind,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ServiceKind {
+    /// Phases `(power_w, duration_s)` repeating from t = 0.
+    Periodic(Vec<(f64, f64)>),
+    /// Samples `(time_s, power_w)`, each held until the next.
+    Trace(Vec<(f64, f64)>),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PeriodicFile {
+    name: Option<String>,
+    phases: Vec<Phase>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Phase {
+    power_w: f64,
+    duration_s: f64,
+}
+
+impl ServiceLoad {
+    /// The default on/off reefer load of thesis Fig. 4-5.
+    pub fn default_reefer() -> ServiceLoad {
+        Self::periodic("reefer_1100w", &[(1100.0, 600.0), (0.0, 300.0)])
+    }
+
+    /// A periodic load from `(power_w, duration_s)` phases.
+    pub fn periodic(name: &str, phases: &[(f64, f64)]) -> ServiceLoad {
+        ServiceLoad {
+            name: name.into(),
+            source: "built-in".into(),
+            kind: ServiceKind::Periodic(phases.to_vec()),
+        }
+    }
+
+    /// A constant load.
+    pub fn constant(power_w: f64) -> ServiceLoad {
+        Self::periodic(&format!("constant_{power_w}w"), &[(power_w, 1.0)])
+    }
+
+    /// Loads a shipped name, `none`, or a path (`.toml` periodic or `.csv` per-second).
+    pub fn load(name_or_path: &str) -> Result<ServiceLoad, InputError> {
+        if name_or_path == "none" {
+            return Ok(Self::periodic("none", &[(0.0, 1.0)]));
+        }
+        if let Some((_, text)) = SHIPPED.iter().find(|(n, _)| *n == name_or_path) {
+            return parse_periodic(&format!("cycles/{name_or_path}.toml"), text);
+        }
+        let path = Path::new(name_or_path);
+        if !path.is_file() {
+            return Err(InputError::UnknownName {
+                what: "service load",
+                name: name_or_path.into(),
+                known: SHIPPED
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .chain(["none"])
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            });
+        }
+        let text = read_text(path)?;
+        let file = path.display().to_string();
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml")) {
+            parse_periodic(&file, &text)
+        } else {
+            parse_csv(&file, &text)
+        }
+    }
+
+    /// Power (W) at time `t_s`.
+    pub fn power_at(&self, t_s: f64) -> f64 {
+        match &self.kind {
+            ServiceKind::Periodic(phases) => {
+                let period: f64 = phases.iter().map(|p| p.1).sum();
+                let mut t = t_s.rem_euclid(period);
+                for &(p, d) in phases {
+                    if t < d {
+                        return p;
+                    }
+                    t -= d;
+                }
+                phases.last().map(|p| p.0).unwrap_or(0.0)
+            }
+            ServiceKind::Trace(samples) => {
+                let i = samples.partition_point(|s| s.0 <= t_s + 1e-9);
+                samples[i.saturating_sub(1)].1
+            }
+        }
+    }
+
+    /// Largest power the load ever asks for (W).
+    pub fn max_power_w(&self) -> f64 {
+        match &self.kind {
+            ServiceKind::Periodic(p) => p.iter().map(|s| s.0).fold(0.0, f64::max),
+            ServiceKind::Trace(p) => p.iter().map(|s| s.1).fold(0.0, f64::max),
+        }
+    }
+
+    /// The load of each step `k = 1..=steps` (value at `t_{k−1}`), in W.
+    pub fn per_step(&self, steps: usize, dt_s: f64) -> Result<Vec<f64>, InputError> {
+        if let ServiceKind::Trace(samples) = &self.kind {
+            let last = samples.last().map(|s| s.0).unwrap_or(0.0);
+            let needed = (steps.saturating_sub(1)) as f64 * dt_s;
+            if last + 1e-9 < needed {
+                return Err(InputError::file(
+                    &self.source,
+                    format!(
+                        "covers 0–{last} s but the drive cycle needs a load up to {needed} s: expected a trace at least as long as the cycle"
+                    ),
+                ));
+            }
+        }
+        Ok((0..steps).map(|k| self.power_at(k as f64 * dt_s)).collect())
+    }
+}
+
+fn parse_periodic(file: &str, text: &str) -> Result<ServiceLoad, InputError> {
+    let parsed: PeriodicFile = toml::from_str(text).map_err(|e| toml_error(file, text, &e))?;
+    if parsed.phases.is_empty() {
+        return Err(InputError::file(file, "field `phases`: expected at least one phase"));
+    }
+    for (i, p) in parsed.phases.iter().enumerate() {
+        if !(p.power_w.is_finite() && p.power_w >= 0.0) {
+            return Err(InputError::file(
+                file,
+                format!("phases[{i}].power_w: expected a finite power ≥ 0 W, found {}", p.power_w),
+            ));
+        }
+        if !(p.duration_s.is_finite() && p.duration_s > 0.0) {
+            return Err(InputError::file(
+                file,
+                format!("phases[{i}].duration_s: expected a duration > 0 s, found {}", p.duration_s),
+            ));
+        }
+    }
+    let name = parsed.name.unwrap_or_else(|| {
+        Path::new(file)
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_default()
+    });
+    Ok(ServiceLoad {
+        name,
+        source: file.into(),
+        kind: ServiceKind::Periodic(parsed.phases.iter().map(|p| (p.power_w, p.duration_s)).collect()),
+    })
+}
+
+fn parse_csv(file: &str, text: &str) -> Result<ServiceLoad, InputError> {
+    if text.trim().is_empty() {
+        return Err(InputError::file(
+            file,
+            "empty file: expected a header `time_s,power_w` and at least 2 samples",
+        ));
+    }
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let headers = reader
+        .headers()
+        .map_err(|e| InputError::file(file, format!("cannot read the header line: {e}")))?
+        .clone();
+    let col = |name: &str| {
+        headers.iter().position(|h| h == name).ok_or_else(|| {
+            InputError::field(
+                file,
+                1,
+                name,
+                format!(
+                    "missing column: expected columns `time_s,power_w` (found `{}`)",
+                    headers.iter().collect::<Vec<_>>().join(",")
+                ),
+            )
+        })
+    };
+    let (tc, pc) = (col("time_s")?, col("power_w")?);
+    let mut samples: Vec<(f64, f64)> = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| {
+            InputError::field(
+                file,
+                e.position().map(|p| p.line()).unwrap_or(0),
+                "(row)",
+                format!("malformed row: {e}"),
+            )
+        })?;
+        let line = record.position().map(|p| p.line()).unwrap_or(0);
+        let get = |c: usize, field: &str| -> Result<f64, InputError> {
+            let raw = record.get(c).unwrap_or("");
+            raw.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    InputError::field(file, line, field, format!("expected a finite number, found `{raw}`"))
+                })
+        };
+        let t = get(tc, "time_s")?;
+        let p = get(pc, "power_w")?;
+        if p < 0.0 {
+            return Err(InputError::field(file, line, "power_w", format!("expected a power ≥ 0 W, found {p}")));
+        }
+        if let Some(&(prev, _)) = samples.last() {
+            if t <= prev {
+                return Err(InputError::field(
+                    file,
+                    line,
+                    "time_s",
+                    format!("expected time to increase, found {t} after {prev}"),
+                ));
+            }
+        } else if t > 0.0 {
+            return Err(InputError::field(
+                file,
+                line,
+                "time_s",
+                format!("expected the first sample at t = 0, found {t}"),
+            ));
+        }
+        samples.push((t, p));
+    }
+    if samples.len() < 2 {
+        return Err(InputError::file(
+            file,
+            format!("expected at least 2 samples, found {}", samples.len()),
+        ));
+    }
+    let name = Path::new(file)
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default();
+    Ok(ServiceLoad {
+        name,
+        source: file.into(),
+        kind: ServiceKind::Trace(samples),
+    })
+}

@@ -1,0 +1,198 @@
+//! Drive-trace CSV reader.
+//!
+//! Accepted columns (header names, case-sensitive):
+//! - time: `time_s` or FASTSim's `cycSecs`
+//! - speed: `speed_mps`, `speed_mph`, `speed_kmh` or FASTSim's `cycMps`
+//! - grade (optional): `grade` or FASTSim's `cycGrade`, rise over run
+//!
+//! Samples must have strictly increasing times, finite non-negative speeds and finite
+//! grades. Traces not on a 1 s grid are resampled to 1 s by linear interpolation, with a
+//! notice.
+
+use super::DriveCycle;
+use crate::error::InputError;
+
+const TIME_COLUMNS: &[&str] = &["time_s", "cycSecs"];
+const SPEED_COLUMNS: &[(&str, f64)] = &[
+    ("speed_mps", 1.0),
+    ("cycMps", 1.0),
+    ("speed_mph", 0.44704),
+    ("speed_kmh", 1.0 / 3.6),
+];
+const GRADE_COLUMNS: &[&str] = &["grade", "cycGrade"];
+
+/// Parses a trace. `name` names the cycle, `file` is used in error messages.
+pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputError> {
+    if text.trim().is_empty() {
+        return Err(InputError::file(
+            file,
+            "empty file: expected a header such as `time_s,speed_mps` and at least 2 samples",
+        ));
+    }
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .flexible(false)
+        .from_reader(text.as_bytes());
+    let headers = reader
+        .headers()
+        .map_err(|e| InputError::file(file, format!("cannot read the header line: {e}")))?
+        .clone();
+    let find = |names: &[&str]| headers.iter().position(|h| names.contains(&h));
+    let time_col = find(TIME_COLUMNS).ok_or_else(|| {
+        InputError::field(
+            file,
+            1,
+            "time_s",
+            format!(
+                "missing column: expected a time column named one of {} (found `{}`)",
+                TIME_COLUMNS.join(", "),
+                headers.iter().collect::<Vec<_>>().join(",")
+            ),
+        )
+    })?;
+    let (speed_col, speed_name, speed_scale) = SPEED_COLUMNS
+        .iter()
+        .find_map(|(n, s)| headers.iter().position(|h| h == *n).map(|i| (i, *n, *s)))
+        .ok_or_else(|| {
+            InputError::field(
+                file,
+                1,
+                "speed_mps",
+                format!(
+                    "missing column: expected a speed column named one of {} (found `{}`)",
+                    SPEED_COLUMNS
+                        .iter()
+                        .map(|(n, _)| *n)
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    headers.iter().collect::<Vec<_>>().join(",")
+                ),
+            )
+        })?;
+    let grade_col = find(GRADE_COLUMNS);
+    let time_name = headers.get(time_col).unwrap_or("time_s").to_string();
+
+    let mut times = Vec::new();
+    let mut speeds = Vec::new();
+    let mut grades = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| {
+            let line = e.position().map(|p| p.line()).unwrap_or(0);
+            InputError::field(
+                file,
+                line,
+                "(row)",
+                format!("malformed row: {e}; expected {} comma-separated fields", headers.len()),
+            )
+        })?;
+        let line = record.position().map(|p| p.line()).unwrap_or(0);
+        let number = |col: usize, field: &str, what: &str| -> Result<f64, InputError> {
+            let raw = record.get(col).unwrap_or("");
+            match raw.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                Ok(_) => Err(InputError::field(
+                    file,
+                    line,
+                    field,
+                    format!("expected a finite number ({what}), found `{raw}`"),
+                )),
+                Err(_) => Err(InputError::field(
+                    file,
+                    line,
+                    field,
+                    format!("expected a number ({what}), found `{raw}`"),
+                )),
+            }
+        };
+        let t = number(time_col, &time_name, "seconds")?;
+        if let Some(&prev) = times.last() {
+            if t <= prev {
+                return Err(InputError::field(
+                    file,
+                    line,
+                    &time_name,
+                    format!("expected time to increase, found {t} after {prev}"),
+                ));
+            }
+        }
+        let v = number(speed_col, speed_name, "speed ≥ 0")?;
+        if v < 0.0 {
+            return Err(InputError::field(
+                file,
+                line,
+                speed_name,
+                format!("expected a speed ≥ 0, found {v}"),
+            ));
+        }
+        times.push(t);
+        speeds.push(v * speed_scale);
+        if let Some(gc) = grade_col {
+            let name = headers.get(gc).unwrap_or("grade");
+            grades.push(number(gc, name, "rise over run")?);
+        }
+    }
+    if speeds.len() < 2 {
+        return Err(InputError::file(
+            file,
+            format!(
+                "expected at least 2 samples, found {}",
+                speeds.len()
+            ),
+        ));
+    }
+
+    let mut notices = Vec::new();
+    let uniform = times
+        .windows(2)
+        .all(|w| ((w[1] - w[0]) - 1.0).abs() < 1e-9);
+    if !uniform {
+        let (t_new, v_new) = resample(&times, &speeds);
+        let g_new = if grades.is_empty() {
+            Vec::new()
+        } else {
+            resample(&times, &grades).1
+        };
+        notices.push(format!(
+            "{file}: samples are not on a 1 s grid; resampled {} samples over {:.1} s to {} samples at 1 s by linear interpolation",
+            times.len(),
+            times[times.len() - 1] - times[0],
+            t_new.len()
+        ));
+        speeds = v_new;
+        grades = g_new;
+    }
+    if speeds.len() < 2 {
+        return Err(InputError::file(
+            file,
+            "expected a trace lasting at least 1 s",
+        ));
+    }
+    Ok(DriveCycle {
+        name: name.to_string(),
+        source: file.to_string(),
+        dt_s: 1.0,
+        speed_mps: speeds,
+        grade: grades,
+        notices,
+    })
+}
+
+/// Linear interpolation of `(t, y)` onto `t0, t0+1, …, ≤ t_end`.
+fn resample(t: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let t0 = t[0];
+    let n = ((t[t.len() - 1] - t0) + 1e-9).floor() as usize + 1;
+    let mut out_t = Vec::with_capacity(n);
+    let mut out_y = Vec::with_capacity(n);
+    let mut j = 0;
+    for i in 0..n {
+        let ti = t0 + i as f64;
+        while j + 2 < t.len() && t[j + 1] < ti {
+            j += 1;
+        }
+        let (ta, tb) = (t[j], t[j + 1]);
+        let w = ((ti - ta) / (tb - ta)).clamp(0.0, 1.0);
+        out_t.push(ti);
+        out_y.push(y[j] + w * (y[j + 1] - y[j]));
+    }
+    (out_t, out_y)
+}

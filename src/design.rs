@@ -1,0 +1,114 @@
+//! The design vector and its bounds (MODEL.md §12, thesis §4.3.5).
+//!
+//! A design is `(bank, n, SOC_low, SOC_high)`: which catalogue bank, how many in parallel,
+//! and the two controller thresholds. Bounds: `n ≥ n_min = ⌈P_aux,max/(V_dis·I_dis,max)⌉`,
+//! `SOC_low ≥ SOC_floor = 1 − DOD_max`, `SOC_high ≥ SOC_low + 0.05`, `SOC_high ≤ 1`.
+
+use crate::error::InputError;
+use crate::params::Catalogue;
+use serde::{Deserialize, Serialize};
+
+/// Smallest gap between the two thresholds (thesis §4.3.5).
+pub const MIN_THRESHOLD_GAP: f64 = 0.05;
+
+/// One candidate design.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Design {
+    /// Index into the catalogue's banks.
+    pub bank: usize,
+    /// Banks in parallel.
+    pub banks: u32,
+    /// Low SOC threshold (forced-charge latch set below it).
+    pub soc_low: f64,
+    /// High SOC threshold (latch cleared at it; opportunistic charging below it).
+    pub soc_high: f64,
+}
+
+/// Bounds of the design space for one bank.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BankBounds {
+    pub min_banks: u32,
+    pub max_banks: u32,
+    pub soc_low_min: f64,
+    pub soc_high_max: f64,
+}
+
+impl BankBounds {
+    /// Bounds of bank `bank` for a peak service load, with `max_banks` as the upper count.
+    pub fn new(cat: &Catalogue, bank: usize, peak_service_w: f64, max_banks: u32) -> BankBounds {
+        let b = &cat.bank[bank];
+        let min_banks = b.min_banks(peak_service_w);
+        BankBounds {
+            min_banks,
+            max_banks: max_banks.max(min_banks),
+            soc_low_min: b.soc_floor(),
+            soc_high_max: 1.0,
+        }
+    }
+
+    /// Largest low threshold that leaves room for the gap.
+    pub fn soc_low_max(&self) -> f64 {
+        self.soc_high_max - MIN_THRESHOLD_GAP
+    }
+
+    /// Whether `d` lies inside the bounds (thresholds with a 1e-9 tolerance).
+    pub fn contains(&self, d: &Design) -> bool {
+        d.banks >= self.min_banks
+            && d.banks <= self.max_banks
+            && d.soc_low >= self.soc_low_min - 1e-9
+            && d.soc_high <= self.soc_high_max + 1e-9
+            && d.soc_high >= d.soc_low + MIN_THRESHOLD_GAP - 1e-9
+    }
+
+    /// Moves `d` to the nearest point inside the bounds (used by the optimisers' repair).
+    pub fn repair(&self, d: &mut Design) {
+        d.banks = d.banks.clamp(self.min_banks, self.max_banks);
+        d.soc_low = d.soc_low.clamp(self.soc_low_min, self.soc_low_max());
+        d.soc_high = d.soc_high.clamp(d.soc_low + MIN_THRESHOLD_GAP, self.soc_high_max);
+    }
+}
+
+impl Design {
+    /// Parses `BANK:n:SOC_low:SOC_high`, e.g. `EV12_8DA_A:2:0.70:0.75`. Thresholds may be
+    /// fractions or percent (values above 1 are read as percent).
+    pub fn parse(spec: &str, cat: &Catalogue) -> Result<Design, InputError> {
+        let parts: Vec<&str> = spec.split(':').collect();
+        let bad = |what: &str| {
+            InputError::value(
+                "--design",
+                format!("expected BANK:n:SOC_low:SOC_high (e.g. EV12_8DA_A:2:0.70:0.75); {what} in `{spec}`"),
+            )
+        };
+        if parts.len() != 4 {
+            return Err(bad(&format!("found {} fields", parts.len())));
+        }
+        let bank = cat.index_of(parts[0])?;
+        let banks: u32 = parts[1]
+            .parse()
+            .ok()
+            .filter(|n| *n >= 1)
+            .ok_or_else(|| bad("n must be a whole number ≥ 1"))?;
+        let frac = |s: &str, name: &str| -> Result<f64, InputError> {
+            let v: f64 = s.parse().map_err(|_| bad(&format!("{name} is not a number")))?;
+            let v = if v > 1.0 { v / 100.0 } else { v };
+            if !(0.0..=1.0).contains(&v) {
+                return Err(bad(&format!("{name} must be in [0, 1]")));
+            }
+            Ok(v)
+        };
+        let soc_low = frac(parts[2], "SOC_low")?;
+        let soc_high = frac(parts[3], "SOC_high")?;
+        if soc_high < soc_low {
+            return Err(bad("SOC_high must not be below SOC_low"));
+        }
+        Ok(Design { bank, banks, soc_low, soc_high })
+    }
+
+    /// `BANK:n:low:high`.
+    pub fn label(&self, cat: &Catalogue) -> String {
+        format!(
+            "{}:{}:{:.4}:{:.4}",
+            cat.bank[self.bank].name, self.banks, self.soc_low, self.soc_high
+        )
+    }
+}

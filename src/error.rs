@@ -1,0 +1,97 @@
+//! Typed errors of the library.
+//!
+//! Every error about user input names the file, the line (when there is one), the field and
+//! what was expected, so a user can fix the input without reading code. Binaries wrap these
+//! in `anyhow` at the edge.
+
+use std::path::Path;
+
+/// An error in an input file or value.
+#[derive(Debug, thiserror::Error)]
+pub enum InputError {
+    /// A bad value in one field of one line.
+    #[error("{file}:{line}: field `{field}`: {expected}")]
+    Field {
+        file: String,
+        line: u64,
+        field: String,
+        expected: String,
+    },
+    /// A problem with the file as a whole (no line to point at).
+    #[error("{file}: {problem}")]
+    File { file: String, problem: String },
+    /// The file could not be read.
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A name that matches nothing shipped and no file.
+    #[error("unknown {what} `{name}`: expected one of {known}, or a path to a file")]
+    UnknownName {
+        what: &'static str,
+        name: String,
+        known: String,
+    },
+    /// A bad command-line or design value.
+    #[error("{field}: {expected}")]
+    Value { field: String, expected: String },
+}
+
+impl InputError {
+    pub fn field(
+        file: impl Into<String>,
+        line: u64,
+        field: impl Into<String>,
+        expected: impl Into<String>,
+    ) -> Self {
+        InputError::Field {
+            file: file.into(),
+            line,
+            field: field.into(),
+            expected: expected.into(),
+        }
+    }
+
+    pub fn file(file: impl Into<String>, problem: impl Into<String>) -> Self {
+        InputError::File {
+            file: file.into(),
+            problem: problem.into(),
+        }
+    }
+
+    pub fn value(field: impl Into<String>, expected: impl Into<String>) -> Self {
+        InputError::Value {
+            field: field.into(),
+            expected: expected.into(),
+        }
+    }
+}
+
+/// Reads a whole text file, mapping I/O failures to [`InputError::Io`].
+pub fn read_text(path: &Path) -> Result<String, InputError> {
+    std::fs::read_to_string(path).map_err(|source| InputError::Io {
+        file: path.display().to_string(),
+        source,
+    })
+}
+
+/// Converts a TOML parse error into an [`InputError`] with the line and the key it names.
+pub fn toml_error(file: &str, text: &str, err: &toml::de::Error) -> InputError {
+    let line = err
+        .span()
+        .map(|s| text[..s.start.min(text.len())].matches('\n').count() as u64 + 1)
+        .unwrap_or(0);
+    let msg = err.message().to_string();
+    let field = msg
+        .split('`')
+        .nth(1)
+        .map(str::to_string)
+        .unwrap_or_else(|| "(toml)".to_string());
+    if line > 0 {
+        InputError::field(file, line, field, msg)
+    } else {
+        InputError::file(file, msg)
+    }
+}

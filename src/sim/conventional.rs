@@ -1,0 +1,76 @@
+//! The conventional van's day: engine always on, idling at stops, the service unit driven
+//! mechanically: `T_E = T_drive + T_R + P_aux/(η_aux·ω_E)` (MODEL.md §9, last paragraph).
+
+use super::steps::{OperatingPoint, kickdown};
+use super::trace::{GenMode, Observer, TraceRow};
+use super::Case;
+use serde::Serialize;
+
+/// What the conventional van does over the day.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct ConventionalDay {
+    pub fuel_l: f64,
+    pub overload_steps: u32,
+    pub engine_on_s: f64,
+    pub idle_s: f64,
+    pub service_j: f64,
+}
+
+/// Simulates the conventional van (no RAPS mass) over the case's day.
+pub fn simulate<O: Observer>(case: &Case, obs: &mut O) -> ConventionalDay {
+    let veh = &case.params.vehicle;
+    let dt = case.dt_s;
+    let t_r = veh.engine.resist_torque_nm;
+    let eta_aux = veh.control.aux_drive_efficiency;
+    let mass = veh.body.base_mass_kg();
+    let idle = OperatingPoint::standing(veh, veh.engine.idle_radps(), dt);
+    let mut day = ConventionalDay::default();
+    for (k, sp) in case.steps.iter().enumerate() {
+        let p_mech = sp.p_aux_w / eta_aux;
+        let (gear, op, t_e, fuel_l);
+        if !sp.moving {
+            gear = 0;
+            op = idle;
+            t_e = t_r + p_mech / op.omega_e;
+            fuel_l = op.fuel_l_per_nm * (t_e + op.t_loss);
+            day.idle_s += dt;
+        } else {
+            let f = mass * sp.c_mass + sp.c_0;
+            if f < 0.0 {
+                gear = sp.gear;
+                op = sp.op;
+                t_e = f * op.k_brake + t_r + p_mech / op.omega_e;
+            } else {
+                let (g, o, t_base) = kickdown(veh, sp, f, p_mech, dt);
+                gear = g;
+                op = o;
+                t_e = t_base;
+                if t_base > op.t_max {
+                    day.overload_steps += 1;
+                }
+            }
+            fuel_l = if t_e > 0.0 { op.fuel_l_per_nm * (t_e + op.t_loss) } else { 0.0 };
+        }
+        day.fuel_l += fuel_l;
+        day.engine_on_s += dt;
+        day.service_j += sp.p_aux_w * dt;
+        obs.step(&TraceRow {
+            k: k + 1,
+            t_s: k as f64 * dt,
+            speed_mps: sp.v_mean_mps,
+            gear,
+            omega_e: op.omega_e,
+            t_e,
+            engine_on: true,
+            fuel_lps: fuel_l / dt,
+            p_gen_w: 0.0,
+            mode: GenMode::Off,
+            p_aux_w: sp.p_aux_w,
+            i_a: 0.0,
+            soc: f64::NAN,
+            latched: false,
+            flags: 0,
+        });
+    }
+    day
+}

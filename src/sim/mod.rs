@@ -1,0 +1,235 @@
+//! Simulation of one day: the case (vehicle, cycle, service load, prices) and its
+//! design-independent step table ([`steps`]), the RAPS day ([`raps`]), the conventional
+//! van's day ([`conventional`]), traces ([`trace`]), and [`evaluate`], which turns a day into
+//! the MODEL.md §15 outputs.
+
+pub mod conventional;
+pub mod raps;
+pub mod steps;
+pub mod trace;
+
+use crate::cycle::{DriveCycle, ServiceLoad};
+use crate::design::Design;
+use crate::econ::{self, Costs};
+use crate::error::InputError;
+use crate::params::Params;
+use crate::vehicle::Pack;
+use conventional::ConventionalDay;
+use serde::Serialize;
+use steps::StepPoint;
+
+/// Per-step and per-design flag bits (the GPU kernel writes the same bits).
+pub mod flag {
+    /// The pack could not deliver the asked power (negative discriminant of 3-38).
+    pub const NO_ROOT: u32 = 1;
+    /// Discharge current above `n·I_dis,max`.
+    pub const OVER_CURRENT: u32 = 2;
+    /// `SOC_min < SOC_floor − 0.01`.
+    pub const SOC_FLOOR: u32 = 4;
+    /// More overload steps than the conventional van.
+    pub const OVERLOAD: u32 = 8;
+}
+
+/// Allowance below the SOC floor before a design is infeasible (MODEL.md §11).
+pub const SOC_FLOOR_ALLOWANCE: f64 = 0.01;
+
+/// A vehicle, a drive cycle, a service load and prices, with everything that does not depend
+/// on the design computed once.
+#[derive(Debug, Clone)]
+pub struct Case {
+    pub params: Params,
+    pub cycle: DriveCycle,
+    pub service: ServiceLoad,
+    pub dt_s: f64,
+    pub steps: Vec<StepPoint>,
+    pub peak_service_w: f64,
+    pub conventional: ConventionalDay,
+}
+
+impl Case {
+    pub fn new(params: Params, cycle: DriveCycle, service: ServiceLoad) -> Result<Case, InputError> {
+        let p_aux = service.per_step(cycle.steps(), cycle.dt_s)?;
+        let steps = steps::build(&params.vehicle, &cycle, &p_aux);
+        let peak_service_w = p_aux.iter().cloned().fold(0.0, f64::max);
+        let mut case = Case {
+            dt_s: cycle.dt_s,
+            params,
+            cycle,
+            service,
+            steps,
+            peak_service_w,
+            conventional: ConventionalDay::default(),
+        };
+        case.conventional = conventional::simulate(&case, &mut ());
+        Ok(case)
+    }
+
+    /// Resolves a design into its pack and total mass (MODEL.md §4, §8).
+    pub fn design_model(&self, d: &Design) -> DesignModel {
+        let cat = &self.params.banks;
+        let bank = &cat.bank[d.bank];
+        let chem = cat.chemistry_of(d.bank);
+        let gen_mass = self.params.vehicle.generator.mass_kg;
+        DesignModel {
+            mass_kg: self.params.vehicle.body.base_mass_kg()
+                + d.banks as f64 * bank.mass_kg
+                + chem.accessories_kg
+                + gen_mass,
+            pack: Pack::new(bank, chem, d.banks),
+            soc_low: d.soc_low,
+            soc_high: d.soc_high,
+        }
+    }
+
+    /// Initial cost of a design (eq. 4-7 with tax, accessories and generator).
+    pub fn initial_cost(&self, d: &Design) -> f64 {
+        let cat = &self.params.banks;
+        econ::initial_cost(
+            &self.params.economics,
+            d.banks,
+            cat.bank[d.bank].price_usd,
+            cat.chemistry_of(d.bank).accessories_usd,
+            self.params.vehicle.generator.price_usd,
+        )
+    }
+
+    /// Number of steps.
+    pub fn len(&self) -> usize {
+        self.steps.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.steps.is_empty()
+    }
+}
+
+/// A design resolved against a case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignModel {
+    /// Total mass M = M_veh + M_cargo + M_ESS, kg.
+    pub mass_kg: f64,
+    pub pack: Pack,
+    pub soc_low: f64,
+    pub soc_high: f64,
+}
+
+/// Sums over one RAPS day (what the day loops, CPU or GPU, return).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DayTotals {
+    pub fuel_l: f64,
+    pub soc_final: f64,
+    pub soc_min: f64,
+    /// Σ|ΔSOC| of the clamped values.
+    pub soc_throughput: f64,
+    pub regen_j: f64,
+    pub engine_charge_j: f64,
+    pub service_j: f64,
+    pub engine_on_s: f64,
+    /// Stopped seconds with the engine off.
+    pub idle_avoided_s: f64,
+    pub no_root_steps: u32,
+    pub over_current_steps: u32,
+    pub overload_steps: u32,
+    /// Steps whose SOC was clamped at 0 or SOC_max.
+    pub clamped_steps: u32,
+    /// Σ R·I²·dt, J.
+    pub loss_j: f64,
+    /// Σ V_oc·I·dt, J (energy into the chemical store, eq. 3-41).
+    pub stored_j: f64,
+}
+
+impl DayTotals {
+    pub fn start(soc: f64) -> DayTotals {
+        DayTotals {
+            fuel_l: 0.0,
+            soc_final: soc,
+            soc_min: soc,
+            soc_throughput: 0.0,
+            regen_j: 0.0,
+            engine_charge_j: 0.0,
+            service_j: 0.0,
+            engine_on_s: 0.0,
+            idle_avoided_s: 0.0,
+            no_root_steps: 0,
+            over_current_steps: 0,
+            overload_steps: 0,
+            clamped_steps: 0,
+            loss_j: 0.0,
+            stored_j: 0.0,
+        }
+    }
+}
+
+/// Every MODEL.md §15 output of one design on one case.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Evaluation {
+    pub design: Design,
+    pub day: DayTotals,
+    pub fuel_l_per_day: f64,
+    pub conventional_fuel_l_per_day: f64,
+    pub plug_in_kwh: f64,
+    pub regen_kwh: f64,
+    pub engine_charge_kwh: f64,
+    pub service_kwh: f64,
+    pub full_cycles_per_day: f64,
+    /// [`flag`] bits.
+    pub flags: u32,
+    pub feasible: bool,
+    pub costs: Costs,
+    pub co2_kg_per_day: f64,
+    pub conventional_co2_kg_per_day: f64,
+}
+
+/// Simulates and evaluates one design (the float64 reference).
+pub fn evaluate(case: &Case, d: &Design) -> Evaluation {
+    let model = case.design_model(d);
+    let day = raps::simulate(case, &model, &mut ());
+    finish(case, d, &model, &day)
+}
+
+/// Turns a day's totals into the §15 outputs: end of day (§10), feasibility and cost (§11).
+/// Shared by every backend, so they differ only in the day loop.
+pub fn finish(case: &Case, d: &Design, model: &DesignModel, day: &DayTotals) -> Evaluation {
+    let ctl = &case.params.vehicle.control;
+    let econ_p = &case.params.economics;
+    let soc_charge = econ::soc_charge(ctl.plug_in_target_soc, day.soc_final);
+    let plug_in_kwh = model.pack.plug_in_kwh(soc_charge, econ_p.charger_efficiency);
+    let mut flags = 0;
+    if day.no_root_steps > 0 {
+        flags |= flag::NO_ROOT;
+    }
+    if day.over_current_steps > 0 {
+        flags |= flag::OVER_CURRENT;
+    }
+    if day.soc_min < model.pack.soc_floor - SOC_FLOOR_ALLOWANCE {
+        flags |= flag::SOC_FLOOR;
+    }
+    if day.overload_steps > case.conventional.overload_steps {
+        flags |= flag::OVERLOAD;
+    }
+    let feasible = flags == 0;
+    let costs = econ::costs(
+        econ_p,
+        day.fuel_l,
+        case.conventional.fuel_l,
+        plug_in_kwh,
+        case.initial_cost(d),
+        feasible,
+    );
+    Evaluation {
+        design: *d,
+        day: *day,
+        fuel_l_per_day: day.fuel_l,
+        conventional_fuel_l_per_day: case.conventional.fuel_l,
+        plug_in_kwh,
+        regen_kwh: day.regen_j / 3.6e6,
+        engine_charge_kwh: day.engine_charge_j / 3.6e6,
+        service_kwh: day.service_j / 3.6e6,
+        full_cycles_per_day: econ::full_cycles_per_day(day.soc_throughput, soc_charge),
+        flags,
+        feasible,
+        costs,
+        co2_kg_per_day: day.fuel_l * econ_p.co2_kg_per_l,
+        conventional_co2_kg_per_day: case.conventional.fuel_l * econ_p.co2_kg_per_l,
+    }
+}

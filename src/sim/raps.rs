@@ -1,0 +1,161 @@
+//! The RAPS van's day: the step in MODEL.md order (§8 battery, §9 controller), float64.
+//!
+//! This is the reference every other path is checked against. The WGSL kernel
+//! (`shaders/evaluate.wgsl`, fn `simulate_design`) follows it line for line with the same
+//! names; change both together.
+
+use super::steps::{StepPoint, kickdown};
+use super::trace::{GenMode, Observer, TraceRow};
+use super::{Case, DayTotals, DesignModel, flag};
+use crate::vehicle::battery::rint_current;
+use crate::vehicle::controller::update_latch;
+
+/// Engine-charging power: `min(P_max(ω_G), P_cap, η_G·η_link·(T_max − T_base)·ω_E)`, ≥ 0.
+#[inline]
+pub fn engine_charge_power(op: &super::steps::OperatingPoint, t_base: f64, p_cap: f64) -> f64 {
+    op.p_gen_max.min(p_cap).min(op.k_head * (op.t_max - t_base)).max(0.0)
+}
+
+/// Simulates one RAPS design over the case's day, reporting each step to `obs`.
+pub fn simulate<O: Observer>(case: &Case, d: &DesignModel, obs: &mut O) -> DayTotals {
+    let veh = &case.params.vehicle;
+    let ctl = &veh.control;
+    let t_r = veh.engine.resist_torque_nm;
+    let dt = case.dt_s;
+    let soc_max = ctl.soc_max;
+    let eta_pe = ctl.power_electronics_efficiency;
+    let eta_c = ctl.coulombic_efficiency;
+    let eff_min = ctl.efficient_engine_min;
+    let pack = &d.pack;
+    let r = pack.resistance_ohm;
+    let soc_per_as = dt / (3600.0 * pack.capacity_ah);
+
+    let mut soc = ctl.soc_initial;
+    let mut latched = false;
+    let mut tot = DayTotals::start(soc);
+    for (k, sp) in case.steps.iter().enumerate() {
+        let sp: &StepPoint = sp;
+        // §9: controller state at the start of the step.
+        latched = update_latch(latched, soc, d.soc_low, d.soc_high);
+        let v_oc = pack.ocv_v(soc);
+        let p_aux = sp.p_aux_w;
+        // §9: the generator feeds the service load; the pack takes what it accepts.
+        let p_cap = (pack.charge_acceptance_w(v_oc, soc, soc_max) + p_aux) / eta_pe;
+
+        let mut op = sp.op;
+        let mut gear = sp.gear;
+        let mut p_e = 0.0;
+        let mut mode = GenMode::Off;
+        let mut engine_on = true;
+        let mut t_e = 0.0;
+        let mut fuel_l = 0.0;
+        if !sp.moving {
+            if latched {
+                // Stopped and latched: charging idle, T_E = T_R + T_gen.
+                p_e = engine_charge_power(&op, t_r, p_cap);
+                if p_e > 0.0 {
+                    mode = GenMode::Engine;
+                    t_e = t_r + p_e / op.k_head;
+                } else {
+                    t_e = t_r;
+                }
+                fuel_l = op.fuel_l_per_nm * (t_e + op.t_loss);
+            } else {
+                // Stopped, not latched: engine off, the pack feeds the service load.
+                engine_on = false;
+                gear = 0;
+            }
+        } else {
+            let f = d.mass_kg * sp.c_mass + sp.c_0;
+            if f < 0.0 {
+                // Braking: no engine charging; regen above the speed threshold below SOC_max.
+                t_e = f * op.k_brake + t_r;
+                if sp.regen_speed && soc < soc_max {
+                    p_e = op.p_gen_max.min(-f * sp.k_regen).min(p_cap).max(0.0);
+                    if p_e > 0.0 {
+                        mode = GenMode::Regen;
+                    }
+                }
+            } else {
+                let mut t_base = f * op.k_trac + t_r;
+                if gear > 1 && t_base > op.t_max {
+                    (gear, op, t_base) = kickdown(veh, sp, f, 0.0, dt);
+                }
+                if t_base > op.t_max {
+                    tot.overload_steps += 1;
+                }
+                let efficient =
+                    veh.engine.efficiency_with_loss(t_base, op.t_loss) >= eff_min;
+                if latched || (soc < d.soc_high && efficient) {
+                    p_e = engine_charge_power(&op, t_base, p_cap);
+                }
+                if p_e > 0.0 {
+                    mode = GenMode::Engine;
+                    t_e = t_base + p_e / op.k_head;
+                } else {
+                    t_e = t_base;
+                }
+            }
+            if t_e > 0.0 {
+                fuel_l = op.fuel_l_per_nm * (t_e + op.t_loss);
+            }
+        }
+
+        // §8: battery.
+        let p_b = eta_pe * p_e - p_aux;
+        let (i, no_root) = rint_current(v_oc, r, p_b);
+        let over_current = i < -pack.discharge_current_max_a;
+        let charge = if i > 0.0 { i * eta_c } else { i };
+        let soc_next = (soc + charge * soc_per_as).clamp(0.0, soc_max);
+
+        let mut flags = 0u32;
+        if no_root {
+            flags |= flag::NO_ROOT;
+            tot.no_root_steps += 1;
+        } else {
+            tot.loss_j += r * i * i * dt;
+        }
+        if over_current {
+            flags |= flag::OVER_CURRENT;
+            tot.over_current_steps += 1;
+        }
+        tot.stored_j += v_oc * i * dt;
+        tot.soc_throughput += (soc_next - soc).abs();
+        tot.fuel_l += fuel_l;
+        tot.service_j += p_aux * dt;
+        match mode {
+            GenMode::Regen => tot.regen_j += p_e * dt,
+            GenMode::Engine => tot.engine_charge_j += p_e * dt,
+            GenMode::Off => {}
+        }
+        if engine_on {
+            tot.engine_on_s += dt;
+        } else {
+            tot.idle_avoided_s += dt;
+        }
+        if soc_next != soc + charge * soc_per_as {
+            tot.clamped_steps += 1;
+        }
+        obs.step(&TraceRow {
+            k: k + 1,
+            t_s: k as f64 * dt,
+            speed_mps: sp.v_mean_mps,
+            gear,
+            omega_e: if engine_on { op.omega_e } else { 0.0 },
+            t_e,
+            engine_on,
+            fuel_lps: fuel_l / dt,
+            p_gen_w: p_e,
+            mode,
+            p_aux_w: p_aux,
+            i_a: i,
+            soc: soc_next,
+            latched,
+            flags,
+        });
+        soc = soc_next;
+        tot.soc_min = tot.soc_min.min(soc);
+    }
+    tot.soc_final = soc;
+    tot
+}
