@@ -12,6 +12,8 @@ pub mod cycle;
 pub mod design;
 pub mod econ;
 pub mod error;
+pub mod eval;
+pub mod optim;
 pub mod params;
 pub mod sim;
 pub mod table;

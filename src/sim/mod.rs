@@ -37,6 +37,9 @@ pub const SOC_FLOOR_ALLOWANCE: f64 = 0.01;
 /// on the design computed once.
 #[derive(Debug, Clone)]
 pub struct Case {
+    /// Unique per constructed case (clones share it): lets a backend cache uploads.
+    /// Treat a case as immutable after [`Case::new`].
+    pub id: u64,
     pub params: Params,
     pub cycle: DriveCycle,
     pub service: ServiceLoad,
@@ -51,7 +54,9 @@ impl Case {
         let p_aux = service.per_step(cycle.steps(), cycle.dt_s)?;
         let steps = steps::build(&params.vehicle, &cycle, &p_aux);
         let peak_service_w = p_aux.iter().cloned().fold(0.0, f64::max);
+        static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
         let mut case = Case {
+            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             dt_s: cycle.dt_s,
             params,
             cycle,
