@@ -78,20 +78,36 @@ pub fn read_text(path: &Path) -> Result<String, InputError> {
 }
 
 /// Converts a TOML parse error into an [`InputError`] with the line and the key it names.
+///
+/// The key is read off the text at the error's position: `table.key` for a `key = value`
+/// line under a `[table]` header.
 pub fn toml_error(file: &str, text: &str, err: &toml::de::Error) -> InputError {
-    let line = err
-        .span()
-        .map(|s| text[..s.start.min(text.len())].matches('\n').count() as u64 + 1)
-        .unwrap_or(0);
     let msg = err.message().to_string();
-    let field = msg
-        .split('`')
-        .nth(1)
-        .map(str::to_string)
-        .unwrap_or_else(|| "(toml)".to_string());
-    if line > 0 {
-        InputError::field(file, line, field, msg)
-    } else {
-        InputError::file(file, msg)
-    }
+    let Some(span) = err.span() else {
+        return InputError::file(file, msg);
+    };
+    let start = span.start.min(text.len());
+    let line_no = text[..start].matches('\n').count() as u64 + 1;
+    let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    let key = line
+        .split_once('=')
+        .map(|(k, _)| k.trim().to_string())
+        .filter(|k| !k.is_empty() && !k.starts_with('{') && !k.starts_with('['));
+    let field = match (table, key) {
+        (Some(t), Some(k)) => format!("{t}.{k}"),
+        (None, Some(k)) => k,
+        _ => msg
+            .split('`')
+            .nth(1)
+            .map(str::to_string)
+            .unwrap_or_else(|| "(toml)".to_string()),
+    };
+    InputError::field(file, line_no, field, msg)
 }

@@ -162,6 +162,10 @@ impl Params {
         let (vf, vt) = source_text(src.vehicle.as_deref(), VEHICLES, "vehicle")?;
         let (bf, bt) = source_text(src.banks.as_deref(), &[("banks", BANKS)], "battery catalogue")?;
         let (ef, et) = source_text(src.economics.as_deref(), &[("economics", ECONOMICS)], "economics")?;
+        // Typed parses of each file first, so errors point at a line and key.
+        toml::from_str::<Vehicle>(&vt).map_err(|e| toml_error(&vf, &vt, &e))?;
+        toml::from_str::<Catalogue>(&bt).map_err(|e| toml_error(&bf, &bt, &e))?;
+        toml::from_str::<Economics>(&et).map_err(|e| toml_error(&ef, &et, &e))?;
         let mut root = toml::Table::new();
         root.insert("vehicle".into(), parse_value(&vf, &vt)?);
         root.insert("banks".into(), parse_value(&bf, &bt)?);
