@@ -16,6 +16,7 @@ pub mod eval;
 pub mod optim;
 pub mod params;
 pub mod sim;
+pub mod sweep;
 pub mod table;
 pub mod vehicle;
 pub mod cli;

@@ -309,3 +309,27 @@ fn end_of_day_and_costs_follow_the_thesis_tables() {
     assert!((e.costs.objective - (e.costs.fuel + e.costs.plug_in + e.costs.initial)).abs() < 1e-6);
     assert!((e.co2_kg_per_day - 2.31 * e.fuel_l_per_day).abs() < 1e-12);
 }
+
+#[test]
+fn uniform_ocv_grid_is_the_same_curve() {
+    let p = params();
+    for (name, chem) in &p.banks.chemistry {
+        let t = raps::table::Table::new(chem.ocv_soc.clone(), chem.ocv_v.clone()).unwrap();
+        let u = raps::table::UniformTable::resample(&t, 0.0, 1.0, 1000);
+        for i in 0..=10_000 {
+            let s = i as f64 / 10_000.0;
+            assert!((u.eval(s) - t.eval(s)).abs() < 1e-12, "{name} at {s}");
+        }
+        assert!(u.eval(-0.5) == t.eval(0.0) && u.eval(1.5) == t.eval(1.0));
+    }
+    let lead = raps::table::UniformTable::resample(
+        &raps::table::Table::new(p.banks.chemistry["lead_acid"].ocv_soc.clone(), p.banks.chemistry["lead_acid"].ocv_v.clone()).unwrap(),
+        0.0,
+        1.0,
+        1000,
+    );
+    assert_eq!(lead.intervals(), 10);
+    let lfp = &p.banks.chemistry["lfp"];
+    let u = raps::table::UniformTable::resample(&raps::table::Table::new(lfp.ocv_soc.clone(), lfp.ocv_v.clone()).unwrap(), 0.0, 1.0, 1000);
+    assert_eq!(u.intervals(), 20);
+}

@@ -61,7 +61,16 @@ proptest! {
             let q_as = model.pack.capacity_ah * 3600.0;
             let soc0 = c.params.vehicle.control.soc_initial;
             let from_soc = q_as * ocv_integral(&model.pack, soc0, day.soc_final);
-            let tol = 2e-4 * day.stored_j.abs().max(1.0) + 1e-5 * scale;
+            // The day loop takes V_oc at the start of each step (left-point rule): its error
+            // against the integral is at most ½·max|dV_oc/dSOC|·ΣΔSOC² per unit capacity.
+            let max_slope = model.pack.ocv.max_slope();
+            let mut prev = soc0;
+            let mut sum_sq = 0.0;
+            for r in &rows {
+                sum_sq += (r.soc - prev).powi(2);
+                prev = r.soc;
+            }
+            let tol = q_as * 0.5 * max_slope * sum_sq * 1.01 + 1e-9 * scale;
             prop_assert!(
                 (from_soc - day.stored_j).abs() < tol,
                 "stored {} J vs Q·∫V dSOC {} J", day.stored_j, from_soc

@@ -3,6 +3,7 @@
 
 mod info;
 mod simulate;
+pub mod sweep;
 
 use crate::cycle::{self, DriveCycle, ServiceLoad};
 use crate::params::{ParamSources, Params};
@@ -27,6 +28,10 @@ pub enum Command {
     Presets,
     /// Print every resolved parameter of a run as JSON.
     Params(info::ParamsArgs),
+    /// Evaluate every design of a grid (banks × count × SOC_low × SOC_high), optionally one shard.
+    Sweep(sweep::SweepArgs),
+    /// Merge the CSVs of a sharded sweep into one (the same as a single run).
+    Merge(sweep::MergeArgs),
 }
 
 /// Options shared by every command that runs the model.
@@ -109,5 +114,7 @@ pub fn run() -> Result<()> {
         Command::Simulate(a) => simulate::run(&a),
         Command::Presets => info::presets(),
         Command::Params(a) => info::params(&a),
+        Command::Sweep(a) => sweep::run(&a),
+        Command::Merge(a) => sweep::merge(&a),
     }
 }

@@ -10,10 +10,22 @@ use super::{Case, DayTotals, DesignModel, flag};
 use crate::vehicle::battery::rint_current;
 use crate::vehicle::controller::update_latch;
 
+/// `min` of two finite numbers (a plain comparison, as WGSL's `min` on finite values).
+#[inline(always)]
+pub fn fmin(a: f64, b: f64) -> f64 {
+    if a < b { a } else { b }
+}
+
+/// `max` of two finite numbers.
+#[inline(always)]
+pub fn fmax(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
+}
+
 /// Engine-charging power: `min(P_max(ω_G), P_cap, η_G·η_link·(T_max − T_base)·ω_E)`, ≥ 0.
-#[inline]
+#[inline(always)]
 pub fn engine_charge_power(op: &super::steps::OperatingPoint, t_base: f64, p_cap: f64) -> f64 {
-    op.p_gen_max.min(p_cap).min(op.k_head * (op.t_max - t_base)).max(0.0)
+    fmax(fmin(fmin(op.p_gen_max, p_cap), op.k_head * (op.t_max - t_base)), 0.0)
 }
 
 /// Simulates one RAPS design over the case's day, reporting each step to `obs`.
@@ -42,7 +54,8 @@ pub fn simulate<O: Observer>(case: &Case, d: &DesignModel, obs: &mut O) -> DayTo
         // §9: the generator feeds the service load; the pack takes what it accepts.
         let p_cap = (pack.charge_acceptance_w(v_oc, soc, soc_max) + p_aux) / eta_pe;
 
-        let mut op = sp.op;
+        let kicked;
+        let mut op = &sp.op;
         let mut gear = sp.gear;
         let mut p_e = 0.0;
         let mut mode = GenMode::Off;
@@ -52,7 +65,7 @@ pub fn simulate<O: Observer>(case: &Case, d: &DesignModel, obs: &mut O) -> DayTo
         if !sp.moving {
             if latched {
                 // Stopped and latched: charging idle, T_E = T_R + T_gen.
-                p_e = engine_charge_power(&op, t_r, p_cap);
+                p_e = engine_charge_power(op, t_r, p_cap);
                 if p_e > 0.0 {
                     mode = GenMode::Engine;
                     t_e = t_r + p_e / op.k_head;
@@ -71,7 +84,7 @@ pub fn simulate<O: Observer>(case: &Case, d: &DesignModel, obs: &mut O) -> DayTo
                 // Braking: no engine charging; regen above the speed threshold below SOC_max.
                 t_e = f * op.k_brake + t_r;
                 if sp.regen_speed && soc < soc_max {
-                    p_e = op.p_gen_max.min(-f * sp.k_regen).min(p_cap).max(0.0);
+                    p_e = fmax(fmin(fmin(op.p_gen_max, -f * sp.k_regen), p_cap), 0.0);
                     if p_e > 0.0 {
                         mode = GenMode::Regen;
                     }
@@ -79,7 +92,10 @@ pub fn simulate<O: Observer>(case: &Case, d: &DesignModel, obs: &mut O) -> DayTo
             } else {
                 let mut t_base = f * op.k_trac + t_r;
                 if gear > 1 && t_base > op.t_max {
-                    (gear, op, t_base) = kickdown(veh, sp, f, 0.0, dt);
+                    let k;
+                    (gear, k, t_base) = kickdown(veh, sp, f, 0.0, dt);
+                    kicked = k;
+                    op = &kicked;
                 }
                 if t_base > op.t_max {
                     tot.overload_steps += 1;
@@ -87,7 +103,7 @@ pub fn simulate<O: Observer>(case: &Case, d: &DesignModel, obs: &mut O) -> DayTo
                 let efficient =
                     veh.engine.efficiency_with_loss(t_base, op.t_loss) >= eff_min;
                 if latched || (soc < d.soc_high && efficient) {
-                    p_e = engine_charge_power(&op, t_base, p_cap);
+                    p_e = engine_charge_power(op, t_base, p_cap);
                 }
                 if p_e > 0.0 {
                     mode = GenMode::Engine;
@@ -106,7 +122,8 @@ pub fn simulate<O: Observer>(case: &Case, d: &DesignModel, obs: &mut O) -> DayTo
         let (i, no_root) = rint_current(v_oc, r, p_b);
         let over_current = i < -pack.discharge_current_max_a;
         let charge = if i > 0.0 { i * eta_c } else { i };
-        let soc_next = (soc + charge * soc_per_as).clamp(0.0, soc_max);
+        let soc_raw = soc + charge * soc_per_as;
+        let soc_next = fmin(fmax(soc_raw, 0.0), soc_max);
 
         let mut flags = 0u32;
         if no_root {
@@ -133,7 +150,7 @@ pub fn simulate<O: Observer>(case: &Case, d: &DesignModel, obs: &mut O) -> DayTo
         } else {
             tot.idle_avoided_s += dt;
         }
-        if soc_next != soc + charge * soc_per_as {
+        if soc_next != soc_raw {
             tot.clamped_steps += 1;
         }
         obs.step(&TraceRow {
@@ -154,7 +171,7 @@ pub fn simulate<O: Observer>(case: &Case, d: &DesignModel, obs: &mut O) -> DayTo
             flags,
         });
         soc = soc_next;
-        tot.soc_min = tot.soc_min.min(soc);
+        tot.soc_min = fmin(tot.soc_min, soc);
     }
     tot.soc_final = soc;
     tot

@@ -4,7 +4,7 @@
 //! A bank is one catalogue entry (a 12 V block or a 4-series cell string); a pack is `n`
 //! banks in parallel: `R = R_bank/n`, `Q = n·Q_bank`, `V_oc(SOC) = V_nom·ocv_norm(SOC)`.
 
-use crate::table::Table;
+use crate::table::{Table, UniformTable};
 use serde::{Deserialize, Serialize};
 
 /// A battery chemistry: normalised open-circuit-voltage curve and RAPS accessories.
@@ -67,6 +67,9 @@ impl Bank {
     }
 }
 
+/// Finest OCV grid: 1000 intervals (breakpoints at 0.001 SOC resolution are exact).
+pub const OCV_MAX_INTERVALS: usize = 1000;
+
 /// A pack of `n` identical banks in parallel, resolved to the numbers the step uses.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pack {
@@ -79,8 +82,9 @@ pub struct Pack {
     pub charge_current_max_a: f64,
     /// Pack discharge-current limit `n·I_dis,max`, A.
     pub discharge_current_max_a: f64,
-    /// Open-circuit voltage of the pack by SOC (the chemistry's curve scaled to V_nom).
-    pub ocv: Table,
+    /// Open-circuit voltage of the pack by SOC (the chemistry's curve scaled to V_nom), on a
+    /// uniform SOC grid over [0, 1] holding every breakpoint (lead-acid 0.1, LiFePO4 0.05).
+    pub ocv: UniformTable,
     /// SOC floor `1 − DOD_max`.
     pub soc_floor: f64,
     /// Charging voltage, V.
@@ -91,10 +95,11 @@ impl Pack {
     /// Builds the pack of `banks` parallel `bank`s of chemistry `chem`.
     pub fn new(bank: &Bank, chem: &Chemistry, banks: u32) -> Pack {
         let n = banks as f64;
-        let ocv = Table {
+        let curve = Table {
             x: chem.ocv_soc.clone(),
             y: chem.ocv_v.iter().map(|v| v * bank.nominal_v / chem.nominal_v).collect(),
         };
+        let ocv = UniformTable::resample(&curve, 0.0, 1.0, OCV_MAX_INTERVALS);
         Pack {
             banks,
             resistance_ohm: bank.resistance_ohm / n,
@@ -125,8 +130,8 @@ impl Pack {
         }
     }
 
-    /// Pack energy at nominal capacity between SOC 0 and 1 is not used by the model; the
-    /// plug-in energy uses the charging voltage (eq. 4-4).
+    /// Overnight plug-in energy for `soc_charge`, kWh: `SOC_charge·Q·V_charge/1000/η_charger`
+    /// (eq. 4-4, MODEL.md §10).
     pub fn plug_in_kwh(&self, soc_charge: f64, charger_efficiency: f64) -> f64 {
         soc_charge * self.capacity_ah * self.charge_voltage_v / 1000.0 / charger_efficiency
     }

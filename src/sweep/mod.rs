@@ -1,0 +1,229 @@
+//! Exhaustive sweeps over the design grid, deterministic sharding, streaming CSV with resume,
+//! and merging of shards.
+//!
+//! - [`Grid`]: banks × bank count × SOC_low × SOC_high on integer multiples of a step, with
+//!   the MODEL.md §12 bounds and the 5 % gap. Every design has a global index, so any index
+//!   range can be enumerated without the rest ([`Grid::designs`]).
+//! - [`Shard`]: `K/N` takes the contiguous index range `[K·T/N, (K+1)·T/N)`; shards of one
+//!   grid partition it exactly, so N machines can split a sweep and [`merge`] joins them.
+//! - [`run`]: evaluates a range in chunks on one evaluator, streaming to a sink
+//!   ([`run::CsvSink`] writes CSV with a resume manifest).
+
+pub mod merge;
+pub mod run;
+
+use crate::design::{BankBounds, Design, MIN_THRESHOLD_GAP};
+use crate::error::InputError;
+use crate::params::Catalogue;
+use serde::{Deserialize, Serialize};
+
+/// How the grid is laid out (what the user asked for).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridSpec {
+    /// Catalogue bank names, in order.
+    pub banks: Vec<String>,
+    /// Threshold step (default 0.01).
+    pub soc_step: f64,
+    /// Lowest SOC_low (raised to each bank's floor).
+    pub soc_low_min: f64,
+    /// Highest SOC_low (default 0.95 = SOC_high_max − gap).
+    pub soc_low_max: f64,
+    /// Highest SOC_high (default 1.0).
+    pub soc_high_max: f64,
+    /// Bank-count range per bank: `[n_min, n_max]` (n_min from Table 4-3 or higher).
+    pub bank_counts: Vec<(u32, u32)>,
+}
+
+/// One bank's block of the grid.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Block {
+    /// Catalogue index.
+    pub bank: usize,
+    pub n_min: u32,
+    pub n_max: u32,
+    /// SOC_low grid units (multiples of the step): `k_low_min..=k_low_max`.
+    pub k_low_min: i64,
+    pub k_low_max: i64,
+    /// SOC_high units: `k_low + gap_units ..= k_high_max`.
+    pub gap_units: i64,
+    pub k_high_max: i64,
+    /// Threshold pairs per bank count.
+    pub pairs: u64,
+    /// Global index of this block's first design.
+    pub first: u64,
+}
+
+impl Block {
+    fn pairs_from(&self, k_low: i64) -> u64 {
+        (self.k_high_max - (k_low + self.gap_units) + 1).max(0) as u64
+    }
+
+    /// Total designs in the block.
+    pub fn len(&self) -> u64 {
+        self.pairs * (self.n_max - self.n_min + 1) as u64
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// The enumerable grid.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Grid {
+    pub spec: GridSpec,
+    pub blocks: Vec<Block>,
+    pub total: u64,
+}
+
+impl Grid {
+    /// Builds the grid; each bank's SOC_low starts at max(spec.soc_low_min, its floor).
+    pub fn new(spec: GridSpec, cat: &Catalogue) -> Result<Grid, InputError> {
+        let step = spec.soc_step;
+        if !(step.is_finite() && step >= 1e-4 && step <= 0.5) {
+            return Err(InputError::value("--soc-step", format!("expected a step in [0.0001, 0.5], found {step}")));
+        }
+        if spec.banks.len() != spec.bank_counts.len() || spec.banks.is_empty() {
+            return Err(InputError::value("--bank", "expected at least one bank with a count range"));
+        }
+        let units = |x: f64| (x / step + 1e-9).floor() as i64;
+        let units_up = |x: f64| (x / step - 1e-9).ceil() as i64;
+        let gap_units = units_up(MIN_THRESHOLD_GAP);
+        let mut blocks = Vec::new();
+        let mut first = 0u64;
+        for (name, &(n_min, n_max)) in spec.banks.iter().zip(&spec.bank_counts) {
+            let bank = cat.index_of(name)?;
+            if n_min < 1 || n_max < n_min {
+                return Err(InputError::value(
+                    "--banks-max",
+                    format!("bank {name}: expected 1 ≤ n_min ≤ n_max, found {n_min}..{n_max}"),
+                ));
+            }
+            let floor = cat.bank[bank].soc_floor();
+            let k_high_max = units(spec.soc_high_max.min(1.0));
+            let k_low_min = units_up(spec.soc_low_min.max(floor));
+            let k_low_max = units(spec.soc_low_max).min(k_high_max - gap_units);
+            let mut b = Block { bank, n_min, n_max, k_low_min, k_low_max, gap_units, k_high_max, pairs: 0, first };
+            b.pairs = (k_low_min..=k_low_max).map(|k| b.pairs_from(k)).sum();
+            first += b.len();
+            blocks.push(b);
+        }
+        Ok(Grid { spec, blocks, total: first })
+    }
+
+    fn soc(&self, k: i64) -> f64 {
+        k as f64 * self.spec.soc_step
+    }
+
+    /// Block, bank count and threshold units of global index `i` (< total).
+    fn locate(&self, i: u64) -> (usize, u32, i64, i64) {
+        let bi = self.blocks.partition_point(|b| b.first + b.len() <= i);
+        let b = &self.blocks[bi];
+        let local = i - b.first;
+        let n = b.n_min + (local / b.pairs) as u32;
+        let mut r = local % b.pairs;
+        let mut k_low = b.k_low_min;
+        loop {
+            let p = b.pairs_from(k_low);
+            if r < p {
+                break;
+            }
+            r -= p;
+            k_low += 1;
+        }
+        (bi, n, k_low, k_low + b.gap_units + r as i64)
+    }
+
+    /// The design with global index `i` (< total).
+    pub fn design(&self, i: u64) -> Design {
+        let (bi, n, k_low, k_high) = self.locate(i);
+        Design { bank: self.blocks[bi].bank, banks: n, soc_low: self.soc(k_low), soc_high: self.soc(k_high) }
+    }
+
+    /// Designs with indices in `range` (clipped to the grid), in index order.
+    pub fn designs(&self, range: std::ops::Range<u64>) -> Vec<Design> {
+        let end = range.end.min(self.total);
+        let mut out = Vec::with_capacity(end.saturating_sub(range.start) as usize);
+        if range.start >= end {
+            return out;
+        }
+        // Decode the first index, then walk: SOC_high, SOC_low, bank count, block.
+        let (mut bi, mut n, mut k_low, mut k_high) = self.locate(range.start);
+        for _ in range.start..end {
+            let b = &self.blocks[bi];
+            out.push(Design { bank: b.bank, banks: n, soc_low: self.soc(k_low), soc_high: self.soc(k_high) });
+            k_high += 1;
+            if k_high > b.k_high_max {
+                k_low += 1;
+                if k_low > b.k_low_max || b.pairs_from(k_low) == 0 {
+                    k_low = b.k_low_min;
+                    n += 1;
+                    if n > b.n_max {
+                        bi += 1;
+                        while bi < self.blocks.len() && self.blocks[bi].is_empty() {
+                            bi += 1;
+                        }
+                        if bi >= self.blocks.len() {
+                            break;
+                        }
+                        n = self.blocks[bi].n_min;
+                        k_low = self.blocks[bi].k_low_min;
+                    }
+                }
+                k_high = k_low + self.blocks[bi].gap_units;
+            }
+        }
+        out
+    }
+
+    /// Checks every design lies inside its bank's bounds.
+    pub fn bounds(&self, cat: &Catalogue, peak_service_w: f64) -> Vec<BankBounds> {
+        self.blocks.iter().map(|b| BankBounds::new(cat, b.bank, peak_service_w, b.n_max)).collect()
+    }
+}
+
+/// One shard `K/N` (0 ≤ K < N) of a grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub k: u64,
+    pub n: u64,
+}
+
+impl Shard {
+    pub const WHOLE: Shard = Shard { k: 0, n: 1 };
+
+    /// Parses `K/N`.
+    pub fn parse(s: &str) -> Result<Shard, InputError> {
+        let bad = || InputError::value("--shard", format!("expected K/N with 0 ≤ K < N (e.g. 3/16), found `{s}`"));
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let k: u64 = k.trim().parse().map_err(|_| bad())?;
+        let n: u64 = n.trim().parse().map_err(|_| bad())?;
+        if n == 0 || k >= n {
+            return Err(bad());
+        }
+        Ok(Shard { k, n })
+    }
+
+    /// This shard's index range of a grid of `total` designs.
+    pub fn range(&self, total: u64) -> std::ops::Range<u64> {
+        let at = |k: u64| ((total as u128 * k as u128) / self.n as u128) as u64;
+        at(self.k)..at(self.k + 1)
+    }
+}
+
+/// FNV-1a 64-bit hash (fingerprints of grids and inputs; stable across platforms).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+/// Default largest bank count: what a battery budget buys (at least `n_min`).
+pub fn default_max_banks(price_usd: f64, tax: f64, budget_usd: f64, n_min: u32) -> u32 {
+    let per = price_usd * (1.0 + tax);
+    let n = if per > 0.0 { (budget_usd / per).floor() as u32 } else { n_min + 10 };
+    n.max(n_min)
+}
