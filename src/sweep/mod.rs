@@ -111,8 +111,15 @@ impl Grid {
         Ok(Grid { spec, blocks, total: first })
     }
 
+    /// The threshold of `k` grid units: `k/(1/step)` when 1/step is whole (so 0.01 steps
+    /// give 0.7, not 0.7000000000000001), else `k·step`.
     fn soc(&self, k: i64) -> f64 {
-        k as f64 * self.spec.soc_step
+        let per_one = 1.0 / self.spec.soc_step;
+        if (per_one - per_one.round()).abs() < 1e-9 {
+            k as f64 / per_one.round()
+        } else {
+            k as f64 * self.spec.soc_step
+        }
     }
 
     /// Block, bank count and threshold units of global index `i` (< total).

@@ -94,7 +94,13 @@ impl Leaders {
         Leaders { k, top: Vec::new(), per_bank: Vec::new() }
     }
 
+    /// Offers a result to both the top list and its bank's best.
     pub fn offer(&mut self, r: Ranked) {
+        self.offer_bank(&r);
+        self.offer_top(r);
+    }
+
+    fn offer_bank(&mut self, r: &Ranked) {
         match self.per_bank.iter_mut().find(|(b, _)| *b == r.design.bank) {
             Some((_, best)) => {
                 if r.better(best) {
@@ -106,6 +112,12 @@ impl Leaders {
                 self.per_bank.sort_by_key(|(b, _)| *b);
             }
         }
+    }
+
+    fn offer_top(&mut self, r: Ranked) {
+        if self.top.iter().any(|x| x.index == r.index) {
+            return;
+        }
         if self.top.len() == self.k && !r.better(&self.top[self.k - 1]) {
             return;
         }
@@ -114,12 +126,13 @@ impl Leaders {
         self.top.truncate(self.k);
     }
 
+    /// Merges the leaders of a disjoint range.
     pub fn merge(&mut self, other: &Leaders) {
         for r in &other.top {
-            self.offer(r.clone());
+            self.offer_top(r.clone());
         }
         for (_, r) in &other.per_bank {
-            self.offer(r.clone());
+            self.offer_bank(r);
         }
     }
 }
