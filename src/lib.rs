@@ -15,6 +15,7 @@ pub mod error;
 pub mod eval;
 pub mod optim;
 pub mod params;
+pub mod report;
 pub mod sim;
 pub mod sweep;
 pub mod table;
