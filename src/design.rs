@@ -112,3 +112,20 @@ impl Design {
         )
     }
 }
+
+/// `count` designs drawn uniformly inside the bounds of random banks (bank counts from
+/// `n_min` to `n_min + extra_banks`), deterministic for `seed` (benchmarks, tests).
+pub fn random_designs(cat: &Catalogue, peak_service_w: f64, count: usize, extra_banks: u32, seed: u64) -> Vec<Design> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            let bank = rng.random_range(0..cat.bank.len());
+            let bb = BankBounds::new(cat, bank, peak_service_w, u32::MAX);
+            let banks = bb.min_banks + rng.random_range(0..=extra_banks);
+            let soc_low = bb.soc_low_min + rng.random::<f64>() * (bb.soc_low_max() - bb.soc_low_min);
+            let soc_high = soc_low + MIN_THRESHOLD_GAP + rng.random::<f64>() * (bb.soc_high_max - soc_low - MIN_THRESHOLD_GAP);
+            Design { bank, banks, soc_low, soc_high }
+        })
+        .collect()
+}

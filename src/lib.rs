@@ -17,6 +17,7 @@ pub mod optim;
 pub mod params;
 pub mod report;
 pub mod sim;
+pub mod study;
 pub mod sweep;
 pub mod table;
 pub mod vehicle;

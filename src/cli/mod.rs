@@ -1,8 +1,10 @@
 //! Command line: clap argument structs, turned into validated library inputs. One file per
 //! command; the library proper never sees clap types.
 
+mod bench;
 mod info;
 mod simulate;
+// pub mod study;
 pub mod sweep;
 
 use crate::cycle::{self, DriveCycle, ServiceLoad};
@@ -32,6 +34,8 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
     /// Merge the CSVs of a sharded sweep into one (the same as a single run).
     Merge(sweep::MergeArgs),
+    /// Measure design-steps per second of the CPU (1 thread, all threads) and the GPU.
+    Bench(bench::BenchArgs),
 }
 
 /// Options shared by every command that runs the model.
@@ -116,5 +120,6 @@ pub fn run() -> Result<()> {
         Command::Params(a) => info::params(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Merge(a) => sweep::merge(&a),
+        Command::Bench(a) => bench::run(&a),
     }
 }

@@ -50,6 +50,11 @@ pub trait Evaluator: Send {
     /// Short backend name: `cpu` or `gpu`.
     fn kind(&self) -> &'static str;
 
+    /// Seconds the device spent on the last batch (GPU kernels to readback), when known.
+    fn last_kernel_seconds(&self) -> Option<f64> {
+        None
+    }
+
     /// Day totals of each design, in order.
     fn days(&mut self, case: &Case, designs: &[Design]) -> Result<Vec<DayTotals>, EvalError>;
 

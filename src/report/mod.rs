@@ -1,3 +1,6 @@
-//! Reports: tables, SVG plots (plotters) and the Markdown/HTML case-study report.
+//! Reports: a document model rendered to Markdown and HTML ([`doc`]), SVG plots
+//! ([`plots`], plotters) and the case-study report ([`case_study`]).
 
+// pub mod case_study; (enabled once plots land)
+pub mod doc;
 pub mod plots;
