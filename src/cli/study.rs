@@ -31,7 +31,7 @@ pub struct StudyArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// GA population.
-    #[arg(long, default_value_t = 48)]
+    #[arg(long, default_value_t = 64)]
     pub ga_population: usize,
     /// GA generation limit.
     #[arg(long, default_value_t = 60)]

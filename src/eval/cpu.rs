@@ -6,6 +6,9 @@ use crate::design::Design;
 use crate::sim::{Case, DayTotals, raps};
 use rayon::prelude::*;
 
+/// Designs per lockstep group.
+pub const LANES: usize = 4;
+
 /// Evaluates designs on a rayon pool.
 pub struct CpuEvaluator {
     pool: rayon::ThreadPool,
@@ -39,12 +42,21 @@ impl Evaluator for CpuEvaluator {
 
     fn days(&mut self, case: &Case, designs: &[Design]) -> Result<Vec<DayTotals>, EvalError> {
         check_designs(case, designs)?;
-        Ok(self.pool.install(|| {
+        // Groups of LANES designs run in lockstep (see `raps::simulate_lockstep`); results are
+        // bit-identical to `raps::simulate`.
+        let groups: Vec<Vec<DayTotals>> = self.pool.install(|| {
             designs
-                .par_iter()
-                .with_min_len(4)
-                .map(|d| raps::simulate(case, &case.design_model(d), &mut ()))
+                .par_chunks(LANES)
+                .map(|g| {
+                    let models: Vec<_> = g.iter().map(|d| case.design_model(d)).collect();
+                    if models.len() == LANES {
+                        raps::simulate_lockstep::<LANES>(case, std::array::from_fn(|j| &models[j])).to_vec()
+                    } else {
+                        models.iter().map(|m| raps::simulate(case, m, &mut ())).collect()
+                    }
+                })
                 .collect()
-        }))
+        });
+        Ok(groups.into_iter().flatten().collect())
     }
 }

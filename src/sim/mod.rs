@@ -80,6 +80,7 @@ impl Case {
                 + d.banks as f64 * bank.mass_kg
                 + chem.accessories_kg
                 + gen_mass,
+            soc_per_amp_step: self.dt_s / (3600.0 * bank.capacity_ah * d.banks as f64),
             pack: Pack::new(bank, chem, d.banks),
             soc_low: d.soc_low,
             soc_high: d.soc_high,
@@ -114,6 +115,8 @@ pub struct DesignModel {
     /// Total mass M = M_veh + M_cargo + M_ESS, kg.
     pub mass_kg: f64,
     pub pack: Pack,
+    /// SOC change per ampere over one step: `dt/(3600·Q)`.
+    pub soc_per_amp_step: f64,
     pub soc_low: f64,
     pub soc_high: f64,
 }

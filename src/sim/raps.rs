@@ -28,151 +28,214 @@ pub fn engine_charge_power(op: &super::steps::OperatingPoint, t_base: f64, p_cap
     fmax(fmin(fmin(op.p_gen_max, p_cap), op.k_head * (op.t_max - t_base)), 0.0)
 }
 
-/// Simulates one RAPS design over the case's day, reporting each step to `obs`.
-pub fn simulate<O: Observer>(case: &Case, d: &DesignModel, obs: &mut O) -> DayTotals {
-    let veh = &case.params.vehicle;
-    let ctl = &veh.control;
-    let t_r = veh.engine.resist_torque_nm;
-    let dt = case.dt_s;
-    let soc_max = ctl.soc_max;
-    let eta_pe = ctl.power_electronics_efficiency;
-    let eta_c = ctl.coulombic_efficiency;
-    let eff_min = ctl.efficient_engine_min;
+/// Design-independent constants of the step, read once per day.
+#[derive(Debug, Clone, Copy)]
+pub struct StepConsts<'a> {
+    pub veh: &'a crate::vehicle::Vehicle,
+    pub t_r: f64,
+    pub dt: f64,
+    pub soc_max: f64,
+    pub eta_pe: f64,
+    pub eta_c: f64,
+    pub eff_min: f64,
+}
+
+impl<'a> StepConsts<'a> {
+    pub fn of(case: &'a Case) -> StepConsts<'a> {
+        let veh = &case.params.vehicle;
+        let ctl = &veh.control;
+        StepConsts {
+            veh,
+            t_r: veh.engine.resist_torque_nm,
+            dt: case.dt_s,
+            soc_max: ctl.soc_max,
+            eta_pe: ctl.power_electronics_efficiency,
+            eta_c: ctl.coulombic_efficiency,
+            eff_min: ctl.efficient_engine_min,
+        }
+    }
+}
+
+/// The state a design carries from step to step.
+#[derive(Debug, Clone, Copy)]
+pub struct DesignState {
+    pub soc: f64,
+    pub latched: bool,
+    pub tot: DayTotals,
+}
+
+impl DesignState {
+    pub fn start(case: &Case) -> DesignState {
+        let soc = case.params.vehicle.control.soc_initial;
+        DesignState { soc, latched: false, tot: DayTotals::start(soc) }
+    }
+
+    /// The day's totals once every step is done.
+    pub fn finish(mut self) -> DayTotals {
+        self.tot.soc_final = self.soc;
+        self.tot
+    }
+}
+
+/// One step `k` (0-based) of one design: controller, engine, generator, battery, sums.
+#[inline(always)]
+pub fn step<O: Observer>(c: &StepConsts, d: &DesignModel, sp: &StepPoint, k: usize, st: &mut DesignState, obs: &mut O) {
+    let StepConsts { veh, t_r, dt, soc_max, eta_pe, eta_c, eff_min } = *c;
     let pack = &d.pack;
     let r = pack.resistance_ohm;
-    let soc_per_as = dt / (3600.0 * pack.capacity_ah);
+    let soc_per_as = d.soc_per_amp_step;
+    let soc = st.soc;
+    let tot = &mut st.tot;
+    // §9: controller state at the start of the step.
+    let latched = update_latch(st.latched, soc, d.soc_low, d.soc_high);
+    st.latched = latched;
+    let v_oc = pack.ocv_v(soc);
+    let p_aux = sp.p_aux_w;
+    // §9: the generator feeds the service load; the pack takes what it accepts.
+    let p_cap = (pack.charge_acceptance_w(v_oc, soc, soc_max) + p_aux) / eta_pe;
 
-    let mut soc = ctl.soc_initial;
-    let mut latched = false;
-    let mut tot = DayTotals::start(soc);
-    for (k, sp) in case.steps.iter().enumerate() {
-        let sp: &StepPoint = sp;
-        // §9: controller state at the start of the step.
-        latched = update_latch(latched, soc, d.soc_low, d.soc_high);
-        let v_oc = pack.ocv_v(soc);
-        let p_aux = sp.p_aux_w;
-        // §9: the generator feeds the service load; the pack takes what it accepts.
-        let p_cap = (pack.charge_acceptance_w(v_oc, soc, soc_max) + p_aux) / eta_pe;
-
-        let kicked;
-        let mut op = &sp.op;
-        let mut gear = sp.gear;
-        let mut p_e = 0.0;
-        let mut mode = GenMode::Off;
-        let mut engine_on = true;
-        let mut t_e = 0.0;
-        let mut fuel_l = 0.0;
-        if !sp.moving {
-            if latched {
-                // Stopped and latched: charging idle, T_E = T_R + T_gen.
-                p_e = engine_charge_power(op, t_r, p_cap);
-                if p_e > 0.0 {
-                    mode = GenMode::Engine;
-                    t_e = t_r + p_e / op.k_head;
-                } else {
-                    t_e = t_r;
-                }
-                fuel_l = op.fuel_l_per_nm * (t_e + op.t_loss);
+    let kicked;
+    let mut op = &sp.op;
+    let mut gear = sp.gear;
+    let mut p_e = 0.0;
+    let mut mode = GenMode::Off;
+    let mut engine_on = true;
+    let mut t_e = 0.0;
+    let mut fuel_l = 0.0;
+    if !sp.moving {
+        if latched {
+            // Stopped and latched: charging idle, T_E = T_R + T_gen.
+            p_e = engine_charge_power(op, t_r, p_cap);
+            if p_e > 0.0 {
+                mode = GenMode::Engine;
+                t_e = t_r + p_e / op.k_head;
             } else {
-                // Stopped, not latched: engine off, the pack feeds the service load.
-                engine_on = false;
-                gear = 0;
+                t_e = t_r;
             }
+            fuel_l = op.fuel_l_per_nm * (t_e + op.t_loss);
         } else {
-            let f = d.mass_kg * sp.c_mass + sp.c_0;
-            if f < 0.0 {
-                // Braking: no engine charging; regen above the speed threshold below SOC_max.
-                t_e = f * op.k_brake + t_r;
-                if sp.regen_speed && soc < soc_max {
-                    p_e = fmax(fmin(fmin(op.p_gen_max, -f * sp.k_regen), p_cap), 0.0);
-                    if p_e > 0.0 {
-                        mode = GenMode::Regen;
-                    }
-                }
-            } else {
-                let mut t_base = f * op.k_trac + t_r;
-                if gear > 1 && t_base > op.t_max {
-                    let k;
-                    (gear, k, t_base) = kickdown(veh, sp, f, 0.0, dt);
-                    kicked = k;
-                    op = &kicked;
-                }
-                if t_base > op.t_max {
-                    tot.overload_steps += 1;
-                }
-                let efficient =
-                    veh.engine.efficiency_with_loss(t_base, op.t_loss) >= eff_min;
-                if latched || (soc < d.soc_high && efficient) {
-                    p_e = engine_charge_power(op, t_base, p_cap);
-                }
+            // Stopped, not latched: engine off, the pack feeds the service load.
+            engine_on = false;
+            gear = 0;
+        }
+    } else {
+        let f = d.mass_kg * sp.c_mass + sp.c_0;
+        if f < 0.0 {
+            // Braking: no engine charging; regen above the speed threshold below SOC_max.
+            t_e = f * op.k_brake + t_r;
+            if sp.regen_speed && soc < soc_max {
+                p_e = fmax(fmin(fmin(op.p_gen_max, -f * sp.k_regen), p_cap), 0.0);
                 if p_e > 0.0 {
-                    mode = GenMode::Engine;
-                    t_e = t_base + p_e / op.k_head;
-                } else {
-                    t_e = t_base;
+                    mode = GenMode::Regen;
                 }
             }
-            if t_e > 0.0 {
-                fuel_l = op.fuel_l_per_nm * (t_e + op.t_loss);
+        } else {
+            let mut t_base = f * op.k_trac + t_r;
+            if gear > 1 && t_base > op.t_max {
+                let k;
+                (gear, k, t_base) = kickdown(veh, sp, f, 0.0, dt);
+                kicked = k;
+                op = &kicked;
+            }
+            if t_base > op.t_max {
+                tot.overload_steps += 1;
+            }
+            let efficient =
+                veh.engine.efficiency_with_loss(t_base, op.t_loss) >= eff_min;
+            if latched || (soc < d.soc_high && efficient) {
+                p_e = engine_charge_power(op, t_base, p_cap);
+            }
+            if p_e > 0.0 {
+                mode = GenMode::Engine;
+                t_e = t_base + p_e / op.k_head;
+            } else {
+                t_e = t_base;
             }
         }
-
-        // §8: battery.
-        let p_b = eta_pe * p_e - p_aux;
-        let (i, no_root) = rint_current(v_oc, r, p_b);
-        let over_current = i < -pack.discharge_current_max_a;
-        let charge = if i > 0.0 { i * eta_c } else { i };
-        let soc_raw = soc + charge * soc_per_as;
-        let soc_next = fmin(fmax(soc_raw, 0.0), soc_max);
-
-        let mut flags = 0u32;
-        if no_root {
-            flags |= flag::NO_ROOT;
-            tot.no_root_steps += 1;
-        } else {
-            tot.loss_j += r * i * i * dt;
+        if t_e > 0.0 {
+            fuel_l = op.fuel_l_per_nm * (t_e + op.t_loss);
         }
-        if over_current {
-            flags |= flag::OVER_CURRENT;
-            tot.over_current_steps += 1;
-        }
-        tot.stored_j += v_oc * i * dt;
-        tot.soc_throughput += (soc_next - soc).abs();
-        tot.fuel_l += fuel_l;
-        tot.service_j += p_aux * dt;
-        match mode {
-            GenMode::Regen => tot.regen_j += p_e * dt,
-            GenMode::Engine => tot.engine_charge_j += p_e * dt,
-            GenMode::Off => {}
-        }
-        if engine_on {
-            tot.engine_on_s += dt;
-        } else {
-            tot.idle_avoided_s += dt;
-        }
-        if soc_next != soc_raw {
-            tot.clamped_steps += 1;
-        }
-        obs.step(&TraceRow {
-            k: k + 1,
-            t_s: k as f64 * dt,
-            speed_mps: sp.v_mean_mps,
-            gear,
-            omega_e: if engine_on { op.omega_e } else { 0.0 },
-            t_e,
-            engine_on,
-            fuel_lps: fuel_l / dt,
-            p_gen_w: p_e,
-            mode,
-            p_aux_w: p_aux,
-            i_a: i,
-            soc: soc_next,
-            latched,
-            flags,
-        });
-        soc = soc_next;
-        tot.soc_min = fmin(tot.soc_min, soc);
     }
-    tot.soc_final = soc;
-    tot
+
+    // §8: battery.
+    let p_b = eta_pe * p_e - p_aux;
+    let (i, no_root) = rint_current(v_oc, r, p_b);
+    let over_current = i < -pack.discharge_current_max_a;
+    let charge = if i > 0.0 { i * eta_c } else { i };
+    let soc_raw = soc + charge * soc_per_as;
+    let soc_next = fmin(fmax(soc_raw, 0.0), soc_max);
+
+    let mut flags = 0u32;
+    if no_root {
+        flags |= flag::NO_ROOT;
+        tot.no_root_steps += 1;
+    } else {
+        tot.loss_j += r * i * i * dt;
+    }
+    if over_current {
+        flags |= flag::OVER_CURRENT;
+        tot.over_current_steps += 1;
+    }
+    tot.stored_j += v_oc * i * dt;
+    tot.soc_throughput += (soc_next - soc).abs();
+    tot.fuel_l += fuel_l;
+    tot.service_j += p_aux * dt;
+    match mode {
+        GenMode::Regen => tot.regen_j += p_e * dt,
+        GenMode::Engine => tot.engine_charge_j += p_e * dt,
+        GenMode::Off => {}
+    }
+    if engine_on {
+        tot.engine_on_s += dt;
+    } else {
+        tot.idle_avoided_s += dt;
+    }
+    if soc_next != soc_raw {
+        tot.clamped_steps += 1;
+    }
+    obs.step(&TraceRow {
+        k: k + 1,
+        t_s: k as f64 * dt,
+        speed_mps: sp.v_mean_mps,
+        gear,
+        omega_e: if engine_on { op.omega_e } else { 0.0 },
+        t_e,
+        engine_on,
+        fuel_lps: fuel_l / dt,
+        p_gen_w: p_e,
+        mode,
+        p_aux_w: p_aux,
+        i_a: i,
+        soc: soc_next,
+        latched,
+        flags,
+    });
+    st.soc = soc_next;
+    tot.soc_min = fmin(tot.soc_min, soc_next);
+}
+
+/// Simulates one RAPS design over the case's day, reporting each step to `obs`.
+pub fn simulate<O: Observer>(case: &Case, d: &DesignModel, obs: &mut O) -> DayTotals {
+    let c = StepConsts::of(case);
+    let mut st = DesignState::start(case);
+    for (k, sp) in case.steps.iter().enumerate() {
+        step(&c, d, sp, k, &mut st, obs);
+    }
+    st.finish()
+}
+
+/// Simulates `K` designs in lockstep over the day. Each design's step depends on its own
+/// previous SOC (a long latency chain through the OCV look-up, a square root and a
+/// division); interleaving independent designs lets the CPU overlap those chains. Every
+/// design goes through the same [`step`] in the same order as [`simulate`], so the results
+/// are bit-identical to it.
+pub fn simulate_lockstep<const K: usize>(case: &Case, d: [&DesignModel; K]) -> [DayTotals; K] {
+    let c = StepConsts::of(case);
+    let mut st = [DesignState::start(case); K];
+    for (k, sp) in case.steps.iter().enumerate() {
+        for j in 0..K {
+            step(&c, d[j], sp, k, &mut st[j], &mut ());
+        }
+    }
+    st.map(DesignState::finish)
 }

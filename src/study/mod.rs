@@ -44,7 +44,7 @@ impl Default for StudyConfig {
             banks: Vec::new(),
             soc_step: 0.02,
             battery_budget: 5000.0,
-            ga: ga::GaConfig::default().with_population(48).with_max_generations(60),
+            ga: ga::GaConfig::default().with_population(64).with_max_generations(60),
             sa: sa::SaConfig::default()
                 .with_chains(64)
                 .with_max_iterations(150)
