@@ -1,28 +1,245 @@
-//! GPU backend (WGSL compute via wgpu). Placeholder until the kernel lands: reports that no
-//! adapter is available.
+//! GPU backend: a WGSL compute kernel (`shaders/evaluate.wgsl`, fn `simulate_design`) run
+//! through wgpu, float32, one invocation per design looping over all steps of the case.
+//!
+//! - [`layout`]: the structs that cross to the GPU (Rust twins of the WGSL structs);
+//! - [`context`]: device, pipeline, per-case uploads (cached by `Case::id`), reusable
+//!   per-batch buffers, one chunk's dispatch and readback.
+//!
+//! A batch is split into chunks that fit the adapter's limits. A chunk that fails (device
+//! lost, out of memory, a map error) is retried at a quarter of the size, on a fresh device
+//! when the old one was lost; when it keeps failing, the remaining designs go to the CPU
+//! backend with a one-line notice on stderr. Results already finished are kept.
 
-use super::{EvalError, Evaluator};
+pub mod context;
+pub mod layout;
+
+use super::cpu::CpuEvaluator;
+use super::{EvalError, Evaluator, check_designs};
 use crate::design::Design;
 use crate::sim::{Case, DayTotals};
+use context::Context;
+use layout::DesignGpu;
 
+/// Failed chunks tolerated in one call before the rest goes to the CPU.
+const MAX_FAILURES: u32 = 4;
+
+/// Evaluates designs with the WGSL kernel.
 pub struct GpuEvaluator {
-    _private: (),
+    ctx: Option<Context>,
+    /// Adapter description, kept when the context is gone.
+    described: String,
+    max_chunk: usize,
+    last_kernel_s: Option<f64>,
+    cpu: Option<CpuEvaluator>,
+    /// Test hook: after `inject_after` good chunks, `inject_failures` chunks fail as if the
+    /// device were lost.
+    inject_after: u32,
+    inject_failures: u32,
+    /// Chunk sizes of the last call, in order (for tests and diagnostics).
+    last_chunks: Vec<usize>,
+    /// Designs the last call sent to the CPU fallback.
+    last_fallback: usize,
+}
+
+fn catch<T>(what: &str, f: impl FnOnce() -> Result<T, EvalError>) -> Result<T, EvalError> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(r) => r,
+        Err(p) => {
+            let msg = p
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "panic".into());
+            Err(EvalError::Gpu(format!("{what}: {msg}")))
+        }
+    }
+}
+
+fn describe_info(info: &wgpu::AdapterInfo) -> String {
+    format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type)
 }
 
 impl GpuEvaluator {
+    /// Opens the best adapter (discrete > integrated > virtual > other > CPU, so Mesa
+    /// lavapipe is accepted) and builds the kernel. `NoAdapter` when there is none.
     pub fn new() -> Result<GpuEvaluator, EvalError> {
-        Err(EvalError::NoAdapter(" (GPU backend not built)".into()))
+        let ctx = catch("opening the GPU", Context::new)?;
+        Ok(GpuEvaluator {
+            described: describe_info(&ctx.info),
+            max_chunk: context::DEFAULT_MAX_CHUNK,
+            ctx: Some(ctx),
+            last_kernel_s: None,
+            cpu: None,
+            inject_after: 0,
+            inject_failures: 0,
+            last_chunks: Vec::new(),
+            last_fallback: 0,
+        })
+    }
+
+    /// Wall time of the last batch's chunks, from design upload to readback complete,
+    /// excluding first-time setup (context, case upload, buffer growth). `None` before the
+    /// first batch or when the last batch ran (partly) on the CPU fallback.
+    pub fn last_kernel_seconds(&self) -> Option<f64> {
+        self.last_kernel_s
+    }
+
+    /// Caps the designs per dispatch (the adapter's limits still apply); at least 1.
+    pub fn set_max_chunk(&mut self, designs: usize) {
+        self.max_chunk = designs.max(1);
+    }
+
+    /// Designs per dispatch in effect now.
+    pub fn max_chunk(&self) -> usize {
+        match &self.ctx {
+            Some(c) => c.max_chunk(self.max_chunk),
+            None => self.max_chunk,
+        }
+    }
+
+    /// Chunk sizes the last call dispatched successfully, in order.
+    pub fn last_chunks(&self) -> &[usize] {
+        &self.last_chunks
+    }
+
+    /// Designs of the last call that were evaluated by the CPU fallback.
+    pub fn last_fallback_designs(&self) -> usize {
+        self.last_fallback
+    }
+
+    /// Test hook: after the next `after` chunk dispatches succeed, makes `n` fail as a lost
+    /// device would.
+    #[doc(hidden)]
+    pub fn inject_chunk_failures(&mut self, after: u32, n: u32) {
+        self.inject_after = after;
+        self.inject_failures = n;
+    }
+
+    fn run_chunk(
+        &mut self,
+        case: &Case,
+        designs: &[DesignGpu],
+        out: &mut Vec<DayTotals>,
+    ) -> Result<f64, EvalError> {
+        if self.inject_after > 0 {
+            self.inject_after -= 1;
+        } else if self.inject_failures > 0 {
+            self.inject_failures -= 1;
+            return Err(EvalError::DeviceLost("injected failure (test hook)".into()));
+        }
+        let cap = self.max_chunk;
+        let ctx = match self.ctx.as_mut() {
+            Some(c) => c,
+            None => return Err(EvalError::DeviceLost("no device".into())),
+        };
+        catch("running the kernel", || {
+            let sums = ctx.prepare_case(case)?;
+            let (res, secs) = ctx.run_chunk(case.id, designs, cap)?;
+            out.extend(res.iter().map(|r| r.to_day(&sums)));
+            Ok(secs)
+        })
+    }
+
+    /// After a failure: a lost device is replaced by a fresh one (or dropped when none
+    /// opens); otherwise only the batch buffers are dropped, to be made again.
+    fn recover(&mut self) {
+        let lost = self.ctx.as_ref().is_none_or(|c| c.lost().is_some());
+        if lost {
+            self.ctx = catch("reopening the GPU", Context::new).ok();
+        } else if let Some(c) = self.ctx.as_mut() {
+            c.discard_batch();
+        }
     }
 }
 
 impl Evaluator for GpuEvaluator {
     fn describe(&self) -> String {
-        "none".into()
+        self.described.clone()
     }
+
     fn kind(&self) -> &'static str {
         "gpu"
     }
-    fn days(&mut self, _case: &Case, _designs: &[Design]) -> Result<Vec<DayTotals>, EvalError> {
-        Err(EvalError::NoAdapter(String::new()))
+
+    fn last_kernel_seconds(&self) -> Option<f64> {
+        self.last_kernel_s
+    }
+
+    fn days(&mut self, case: &Case, designs: &[Design]) -> Result<Vec<DayTotals>, EvalError> {
+        check_designs(case, designs)?;
+        self.last_chunks.clear();
+        self.last_fallback = 0;
+        self.last_kernel_s = None;
+        let n = designs.len();
+        let mut out = Vec::with_capacity(n);
+        if n == 0 {
+            self.last_kernel_s = Some(0.0);
+            return Ok(out);
+        }
+        // Similar designs side by side (bank, count, thresholds) follow similar trajectories,
+        // so invocations of one workgroup/warp diverge less; results are scattered back.
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| {
+            let (x, y) = (&designs[a], &designs[b]);
+            (x.bank, x.banks)
+                .cmp(&(y.bank, y.banks))
+                .then(x.soc_low.total_cmp(&y.soc_low))
+                .then(x.soc_high.total_cmp(&y.soc_high))
+        });
+        let gpu_designs: Vec<DesignGpu> = order
+            .iter()
+            .map(|&i| DesignGpu::from_design(case, &designs[i]))
+            .collect();
+        let mut chunk = self.max_chunk();
+        let mut failures = 0u32;
+        let mut kernel_s = 0.0;
+        // A case the kernel cannot hold (e.g. a table longer than layout::MAX_TABLE, set up
+        // without params validation) goes to the CPU without trying the device.
+        let mut last_err: Option<EvalError> = layout::CaseGpu::from_case(case)
+            .and(layout::BankGpu::all(case).map(|_| ()))
+            .err();
+        while last_err.is_none() && out.len() < n {
+            let pos = out.len();
+            let m = chunk.min(n - pos);
+            match self.run_chunk(case, &gpu_designs[pos..pos + m], &mut out) {
+                Ok(s) => {
+                    kernel_s += s;
+                    self.last_chunks.push(m);
+                }
+                Err(e) => {
+                    out.truncate(pos);
+                    failures += 1;
+                    if failures >= MAX_FAILURES {
+                        last_err = Some(e);
+                        break;
+                    }
+                    self.recover();
+                    chunk = (m / 4).max(1);
+                }
+            }
+        }
+        if out.len() < n {
+            let pos = out.len();
+            let rest: Vec<Design> = order[pos..].iter().map(|&i| designs[i]).collect();
+            let err = last_err.map(|e| e.to_string()).unwrap_or_default();
+            eprintln!(
+                "raps: GPU evaluation failed ({err}); evaluating the remaining {} of {n} designs on the CPU",
+                n - pos
+            );
+            let cpu = self.cpu.get_or_insert_with(|| CpuEvaluator::new(None));
+            out.extend(cpu.days(case, &rest)?);
+            self.last_fallback = n - pos;
+        } else {
+            self.last_kernel_s = Some(kernel_s);
+        }
+        // Back to the caller's order.
+        let mut days = vec![None; n];
+        for (day, &i) in out.into_iter().zip(&order) {
+            days[i] = Some(day);
+        }
+        Ok(days
+            .into_iter()
+            .map(|d| d.expect("every design evaluated"))
+            .collect())
     }
 }
