@@ -4,7 +4,7 @@
 mod bench;
 mod info;
 mod simulate;
-// pub mod study;
+pub mod study;
 pub mod sweep;
 
 use crate::cycle::{self, DriveCycle, ServiceLoad};
@@ -24,6 +24,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Run the thesis case study (both days, six banks, GA, SA and the exhaustive grid) and write the report.
+    Study(study::StudyArgs),
     /// Simulate the conventional van and, with --design, a RAPS design over a drive cycle.
     Simulate(simulate::SimulateArgs),
     /// List the shipped vehicles, battery banks, drive cycles and service loads.
@@ -115,6 +117,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 pub fn run() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Study(a) => study::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Presets => info::presets(),
         Command::Params(a) => info::params(&a),
