@@ -110,8 +110,9 @@ impl UniformTable {
     pub fn eval(&self, x: f64) -> f64 {
         let n = self.y.len() - 1;
         let u = (x - self.x0) * self.inv_h;
-        let u = if u < 0.0 { 0.0 } else if u > n as f64 { n as f64 } else { u };
-        let i = (u as usize).min(n - 1);
+        let u = if u < 0.0 { 0.0 } else if u > n as f64 { n as f64 } else if u.is_nan() { 0.0 } else { u };
+        // SAFETY: u is finite and in [0, n] (clamped just above), so it fits a u32.
+        let i = (unsafe { u.to_int_unchecked::<u32>() } as usize).min(n - 1);
         let f = u - i as f64;
         let (y0, y1) = (self.y[i], self.y[i + 1]);
         y0 + (y1 - y0) * f

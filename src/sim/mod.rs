@@ -46,6 +46,8 @@ pub struct Case {
     pub dt_s: f64,
     pub steps: Vec<StepPoint>,
     pub peak_service_w: f64,
+    /// Service-load energy of the day, Σ P_aux·dt in step order, J (design-independent).
+    pub service_j: f64,
     pub conventional: ConventionalDay,
 }
 
@@ -54,6 +56,7 @@ impl Case {
         let p_aux = service.per_step(cycle.steps(), cycle.dt_s)?;
         let steps = steps::build(&params.vehicle, &cycle, &p_aux);
         let peak_service_w = p_aux.iter().cloned().fold(0.0, f64::max);
+        let service_j = p_aux.iter().fold(0.0, |s, p| s + p * cycle.dt_s);
         static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
         let mut case = Case {
             id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
@@ -63,6 +66,7 @@ impl Case {
             service,
             steps,
             peak_service_w,
+            service_j,
             conventional: ConventionalDay::default(),
         };
         case.conventional = conventional::simulate(&case, &mut ());

@@ -61,18 +61,24 @@ impl<'a> StepConsts<'a> {
 pub struct DesignState {
     pub soc: f64,
     pub latched: bool,
+    /// Steps with the engine running (it is off only at stops without the latch).
+    pub engine_on_steps: u32,
     pub tot: DayTotals,
 }
 
 impl DesignState {
     pub fn start(case: &Case) -> DesignState {
         let soc = case.params.vehicle.control.soc_initial;
-        DesignState { soc, latched: false, tot: DayTotals::start(soc) }
+        DesignState { soc, latched: false, engine_on_steps: 0, tot: DayTotals::start(soc) }
     }
 
-    /// The day's totals once every step is done.
-    pub fn finish(mut self) -> DayTotals {
+    /// The day's totals once every step is done (with the design-independent service energy
+    /// of the case).
+    pub fn finish(mut self, case: &Case) -> DayTotals {
         self.tot.soc_final = self.soc;
+        self.tot.service_j = case.service_j;
+        self.tot.engine_on_s = self.engine_on_steps as f64 * case.dt_s;
+        self.tot.idle_avoided_s = (case.steps.len() as u32 - self.engine_on_steps) as f64 * case.dt_s;
         self.tot
     }
 }
@@ -85,6 +91,7 @@ pub fn step<O: Observer>(c: &StepConsts, d: &DesignModel, sp: &StepPoint, k: usi
     let r = pack.resistance_ohm;
     let soc_per_as = d.soc_per_amp_step;
     let soc = st.soc;
+    let engine_on_steps = &mut st.engine_on_steps;
     let tot = &mut st.tot;
     // §9: controller state at the start of the step.
     let latched = update_latch(st.latched, soc, d.soc_low, d.soc_high);
@@ -179,17 +186,12 @@ pub fn step<O: Observer>(c: &StepConsts, d: &DesignModel, sp: &StepPoint, k: usi
     tot.stored_j += v_oc * i * dt;
     tot.soc_throughput += (soc_next - soc).abs();
     tot.fuel_l += fuel_l;
-    tot.service_j += p_aux * dt;
     match mode {
         GenMode::Regen => tot.regen_j += p_e * dt,
         GenMode::Engine => tot.engine_charge_j += p_e * dt,
         GenMode::Off => {}
     }
-    if engine_on {
-        tot.engine_on_s += dt;
-    } else {
-        tot.idle_avoided_s += dt;
-    }
+    *engine_on_steps += engine_on as u32;
     if soc_next != soc_raw {
         tot.clamped_steps += 1;
     }
@@ -221,7 +223,7 @@ pub fn simulate<O: Observer>(case: &Case, d: &DesignModel, obs: &mut O) -> DayTo
     for (k, sp) in case.steps.iter().enumerate() {
         step(&c, d, sp, k, &mut st, obs);
     }
-    st.finish()
+    st.finish(case)
 }
 
 /// Simulates `K` designs in lockstep over the day. Each design's step depends on its own
@@ -237,5 +239,5 @@ pub fn simulate_lockstep<const K: usize>(case: &Case, d: [&DesignModel; K]) -> [
             step(&c, d[j], sp, k, &mut st[j], &mut ());
         }
     }
-    st.map(DesignState::finish)
+    st.map(|s| s.finish(case))
 }

@@ -80,6 +80,8 @@ pub struct Pack {
     pub capacity_ah: f64,
     /// Pack charge-current limit `n·I_chg,max`, A.
     pub charge_current_max_a: f64,
+    /// Loss at the charge-current limit `R·I_chg,max²` (pack), W.
+    pub charge_loss_w: f64,
     /// Pack discharge-current limit `n·I_dis,max`, A.
     pub discharge_current_max_a: f64,
     /// Open-circuit voltage of the pack by SOC (the chemistry's curve scaled to V_nom), on a
@@ -105,6 +107,7 @@ impl Pack {
             resistance_ohm: bank.resistance_ohm / n,
             capacity_ah: bank.capacity_ah * n,
             charge_current_max_a: bank.charge_current_a * n,
+            charge_loss_w: bank.resistance_ohm / n * (bank.charge_current_a * n).powi(2),
             discharge_current_max_a: bank.discharge_current_a * n,
             ocv,
             soc_floor: bank.soc_floor(),
@@ -125,8 +128,7 @@ impl Pack {
         if soc >= soc_max {
             0.0
         } else {
-            let i = self.charge_current_max_a;
-            v_oc * i + self.resistance_ohm * i * i
+            v_oc * self.charge_current_max_a + self.charge_loss_w
         }
     }
 

@@ -419,21 +419,16 @@ const _: () = assert!(size_of::<ResultGpu>() == 64);
 /// Host-side sums that do not depend on the design.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CaseSums {
-    /// Σ p_aux·dt in the reference's order (bit-identical to the CPU's `service_j`).
+    /// Σ p_aux·dt of the case (`Case::service_j`, as the CPU reports it).
     pub service_j: f64,
     pub dt_s: f64,
 }
 
 impl CaseSums {
     pub fn of(case: &Case) -> CaseSums {
-        let dt = case.dt_s;
-        let mut service_j = 0.0;
-        for sp in &case.steps {
-            service_j += sp.p_aux_w * dt;
-        }
         CaseSums {
-            service_j,
-            dt_s: dt,
+            service_j: case.service_j,
+            dt_s: case.dt_s,
         }
     }
 }
