@@ -64,7 +64,9 @@ impl BankBounds {
     pub fn repair(&self, d: &mut Design) {
         d.banks = d.banks.clamp(self.min_banks, self.max_banks);
         d.soc_low = d.soc_low.clamp(self.soc_low_min, self.soc_low_max());
-        d.soc_high = d.soc_high.clamp(d.soc_low + MIN_THRESHOLD_GAP, self.soc_high_max);
+        d.soc_high = d
+            .soc_high
+            .clamp(d.soc_low + MIN_THRESHOLD_GAP, self.soc_high_max);
     }
 }
 
@@ -76,7 +78,9 @@ impl Design {
         let bad = |what: &str| {
             InputError::value(
                 "--design",
-                format!("expected BANK:n:SOC_low:SOC_high (e.g. EV12_8DA_A:2:0.70:0.75); {what} in `{spec}`"),
+                format!(
+                    "expected BANK:n:SOC_low:SOC_high (e.g. EV12_8DA_A:2:0.70:0.75); {what} in `{spec}`"
+                ),
             )
         };
         if parts.len() != 4 {
@@ -89,7 +93,9 @@ impl Design {
             .filter(|n| *n >= 1)
             .ok_or_else(|| bad("n must be a whole number ≥ 1"))?;
         let frac = |s: &str, name: &str| -> Result<f64, InputError> {
-            let v: f64 = s.parse().map_err(|_| bad(&format!("{name} is not a number")))?;
+            let v: f64 = s
+                .parse()
+                .map_err(|_| bad(&format!("{name} is not a number")))?;
             let v = if v > 1.0 { v / 100.0 } else { v };
             if !(0.0..=1.0).contains(&v) {
                 return Err(bad(&format!("{name} must be in [0, 1]")));
@@ -101,7 +107,12 @@ impl Design {
         if soc_high < soc_low {
             return Err(bad("SOC_high must not be below SOC_low"));
         }
-        Ok(Design { bank, banks, soc_low, soc_high })
+        Ok(Design {
+            bank,
+            banks,
+            soc_low,
+            soc_high,
+        })
     }
 
     /// `BANK:n:low:high`.
@@ -115,7 +126,13 @@ impl Design {
 
 /// `count` designs drawn uniformly inside the bounds of random banks (bank counts from
 /// `n_min` to `n_min + extra_banks`), deterministic for `seed` (benchmarks, tests).
-pub fn random_designs(cat: &Catalogue, peak_service_w: f64, count: usize, extra_banks: u32, seed: u64) -> Vec<Design> {
+pub fn random_designs(
+    cat: &Catalogue,
+    peak_service_w: f64,
+    count: usize,
+    extra_banks: u32,
+    seed: u64,
+) -> Vec<Design> {
     use rand::{Rng, SeedableRng};
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     (0..count)
@@ -123,9 +140,17 @@ pub fn random_designs(cat: &Catalogue, peak_service_w: f64, count: usize, extra_
             let bank = rng.random_range(0..cat.bank.len());
             let bb = BankBounds::new(cat, bank, peak_service_w, u32::MAX);
             let banks = bb.min_banks + rng.random_range(0..=extra_banks);
-            let soc_low = bb.soc_low_min + rng.random::<f64>() * (bb.soc_low_max() - bb.soc_low_min);
-            let soc_high = soc_low + MIN_THRESHOLD_GAP + rng.random::<f64>() * (bb.soc_high_max - soc_low - MIN_THRESHOLD_GAP);
-            Design { bank, banks, soc_low, soc_high }
+            let soc_low =
+                bb.soc_low_min + rng.random::<f64>() * (bb.soc_low_max() - bb.soc_low_min);
+            let soc_high = soc_low
+                + MIN_THRESHOLD_GAP
+                + rng.random::<f64>() * (bb.soc_high_max - soc_low - MIN_THRESHOLD_GAP);
+            Design {
+                bank,
+                banks,
+                soc_low,
+                soc_high,
+            }
         })
         .collect()
 }

@@ -33,7 +33,10 @@ impl Economics {
     pub fn validate(&self) -> Result<(), String> {
         for (n, v) in [
             ("economics.fuel_price_per_l", self.fuel_price_per_l),
-            ("economics.electricity_price_per_kwh", self.electricity_price_per_kwh),
+            (
+                "economics.electricity_price_per_kwh",
+                self.electricity_price_per_kwh,
+            ),
             ("economics.battery_tax", self.battery_tax),
             ("economics.co2_kg_per_l", self.co2_kg_per_l),
             ("economics.infeasible_penalty", self.infeasible_penalty),
@@ -137,6 +140,13 @@ pub fn costs(
         total_saving: fuel_saving - total_added,
         payback_years: per_year(fuel_saving),
         net_payback_years: per_year(fuel_saving - plug_in),
-        objective: fuel + plug_in + initial + if feasible { 0.0 } else { econ.infeasible_penalty },
+        objective: fuel
+            + plug_in
+            + initial
+            + if feasible {
+                0.0
+            } else {
+                econ.infeasible_penalty
+            },
     }
 }

@@ -8,6 +8,7 @@
 //! - [`design`]: the design vector and its bounds (§12)
 //! - [`params`]: presets and overrides (§13)
 
+pub mod cli;
 pub mod cycle;
 pub mod design;
 pub mod econ;
@@ -21,4 +22,3 @@ pub mod study;
 pub mod sweep;
 pub mod table;
 pub mod vehicle;
-pub mod cli;

@@ -40,7 +40,12 @@ impl Catalogue {
             .ok_or_else(|| InputError::UnknownName {
                 what: "battery bank",
                 name: name.into(),
-                known: self.bank.iter().map(|b| b.name.as_str()).collect::<Vec<_>>().join(", "),
+                known: self
+                    .bank
+                    .iter()
+                    .map(|b| b.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
             })
     }
 
@@ -54,13 +59,18 @@ impl Catalogue {
             return Err("bank: expected at least one battery bank".into());
         }
         if self.bank.len() > 64 {
-            return Err(format!("bank: expected at most 64 banks, found {}", self.bank.len()));
+            return Err(format!(
+                "bank: expected at most 64 banks, found {}",
+                self.bank.len()
+            ));
         }
         for (name, c) in &self.chemistry {
             crate::table::Table::new(c.ocv_soc.clone(), c.ocv_v.clone())
                 .map_err(|e| format!("chemistry.{name}.ocv_soc/ocv_v: {e}"))?;
             if c.ocv_soc.len() > 16 {
-                return Err(format!("chemistry.{name}.ocv_soc: expected at most 16 breakpoints"));
+                return Err(format!(
+                    "chemistry.{name}.ocv_soc: expected at most 16 breakpoints"
+                ));
             }
             if !(c.nominal_v > 0.0) {
                 return Err(format!("chemistry.{name}.nominal_v: expected > 0"));
@@ -79,7 +89,11 @@ impl Catalogue {
                 return Err(format!(
                     "{at}.chemistry: unknown chemistry `{}`, expected one of {}",
                     b.chemistry,
-                    self.chemistry.keys().cloned().collect::<Vec<_>>().join(", ")
+                    self.chemistry
+                        .keys()
+                        .cloned()
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ));
             }
             for (n, v) in [
@@ -101,7 +115,10 @@ impl Catalogue {
                 }
             }
             if !(b.dod_max > 0.0 && b.dod_max <= 1.0) {
-                return Err(format!("{at}.dod_max: expected a number in (0, 1], found {}", b.dod_max));
+                return Err(format!(
+                    "{at}.dod_max: expected a number in (0, 1], found {}",
+                    b.dod_max
+                ));
             }
         }
         Ok(())
@@ -129,7 +146,11 @@ pub struct ParamSources {
     pub set: Vec<String>,
 }
 
-fn source_text(arg: Option<&str>, presets: &[(&str, &str)], what: &'static str) -> Result<(String, String), InputError> {
+fn source_text(
+    arg: Option<&str>,
+    presets: &[(&str, &str)],
+    what: &'static str,
+) -> Result<(String, String), InputError> {
     let name = arg.unwrap_or(presets[0].0);
     if let Some((n, t)) = presets.iter().find(|(n, _)| *n == name) {
         return Ok((format!("src/presets/{n}.toml"), t.to_string()));
@@ -139,7 +160,11 @@ fn source_text(arg: Option<&str>, presets: &[(&str, &str)], what: &'static str) 
         return Err(InputError::UnknownName {
             what,
             name: name.into(),
-            known: presets.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
+            known: presets
+                .iter()
+                .map(|(n, _)| *n)
+                .collect::<Vec<_>>()
+                .join(", "),
         });
     }
     Ok((p.display().to_string(), read_text(p)?))
@@ -160,8 +185,16 @@ impl Params {
     /// Loads, overrides and validates.
     pub fn load(src: &ParamSources) -> Result<Params, InputError> {
         let (vf, vt) = source_text(src.vehicle.as_deref(), VEHICLES, "vehicle")?;
-        let (bf, bt) = source_text(src.banks.as_deref(), &[("banks", BANKS)], "battery catalogue")?;
-        let (ef, et) = source_text(src.economics.as_deref(), &[("economics", ECONOMICS)], "economics")?;
+        let (bf, bt) = source_text(
+            src.banks.as_deref(),
+            &[("banks", BANKS)],
+            "battery catalogue",
+        )?;
+        let (ef, et) = source_text(
+            src.economics.as_deref(),
+            &[("economics", ECONOMICS)],
+            "economics",
+        )?;
         // Typed parses of each file first, so errors point at a line and key.
         toml::from_str::<Vehicle>(&vt).map_err(|e| toml_error(&vf, &vt, &e))?;
         toml::from_str::<Catalogue>(&bt).map_err(|e| toml_error(&bf, &bt, &e))?;
@@ -174,7 +207,11 @@ impl Params {
         for s in &src.set {
             apply_set(&mut root, s)?;
         }
-        let part = |key: &str| root.get(key).cloned().unwrap_or(toml::Value::Table(Default::default()));
+        let part = |key: &str| {
+            root.get(key)
+                .cloned()
+                .unwrap_or(toml::Value::Table(Default::default()))
+        };
         let vehicle: Vehicle = part("vehicle")
             .try_into()
             .map_err(|e: toml::de::Error| InputError::file(&vf, e.message().to_string()))?;
@@ -187,7 +224,11 @@ impl Params {
         vehicle.validate().map_err(|e| InputError::file(&vf, e))?;
         banks.validate().map_err(|e| InputError::file(&bf, e))?;
         economics.validate().map_err(|e| InputError::file(&ef, e))?;
-        Ok(Params { vehicle, banks, economics })
+        Ok(Params {
+            vehicle,
+            banks,
+            economics,
+        })
     }
 }
 
@@ -211,44 +252,64 @@ fn apply_set(root: &mut toml::Value, spec: &str) -> Result<(), InputError> {
             toml::Value::Table(t) => {
                 if last {
                     match t.get(*key) {
-                        Some(old) if std::mem::discriminant(old) != std::mem::discriminant(&value)
-                            && !(old.is_float() && value.is_integer()) =>
+                        Some(old)
+                            if std::mem::discriminant(old) != std::mem::discriminant(&value)
+                                && !(old.is_float() && value.is_integer()) =>
                         {
                             return Err(InputError::value(
                                 format!("--set {here}"),
-                                format!("expected a {} like the preset's `{old}`, found `{raw}`", old.type_str()),
+                                format!(
+                                    "expected a {} like the preset's `{old}`, found `{raw}`",
+                                    old.type_str()
+                                ),
                             ));
                         }
                         None => {
                             return Err(InputError::value(
                                 format!("--set {here}"),
-                                format!("no such parameter; known here: {}", t.keys().cloned().collect::<Vec<_>>().join(", ")),
+                                format!(
+                                    "no such parameter; known here: {}",
+                                    t.keys().cloned().collect::<Vec<_>>().join(", ")
+                                ),
                             ));
                         }
                         _ => {}
                     }
                     let v = match (t.get(*key), &value) {
-                        (Some(old), toml::Value::Integer(n)) if old.is_float() => toml::Value::Float(*n as f64),
+                        (Some(old), toml::Value::Integer(n)) if old.is_float() => {
+                            toml::Value::Float(*n as f64)
+                        }
                         _ => value.clone(),
                     };
                     t.insert(key.to_string(), v);
                     return Ok(());
                 }
                 t.get_mut(*key).ok_or_else(|| {
-                    InputError::value(format!("--set {here}"), "no such parameter group".to_string())
+                    InputError::value(
+                        format!("--set {here}"),
+                        "no such parameter group".to_string(),
+                    )
                 })?
             }
             toml::Value::Array(a) => a
                 .iter_mut()
                 .find(|e| e.get("name").and_then(|n| n.as_str()) == Some(key))
-                .ok_or_else(|| InputError::value(format!("--set {here}"), format!("no entry named `{key}`")))?,
+                .ok_or_else(|| {
+                    InputError::value(format!("--set {here}"), format!("no entry named `{key}`"))
+                })?,
             _ => {
-                return Err(InputError::value(format!("--set {here}"), "not a parameter group"));
+                return Err(InputError::value(
+                    format!("--set {here}"),
+                    "not a parameter group",
+                ));
             }
         };
         if last {
             break;
         }
     }
-    Err(InputError::value(format!("--set {path}"), "expected a path to a single number or string"))
+    Err(InputError::value(
+        format!("--set {path}"),
+        "expected a path to a single number or string",
+    ))
 }

@@ -94,8 +94,14 @@ impl UniformTable {
                 })
             })
             .unwrap_or(max_points);
-        let y = (0..=n).map(|i| t.eval(x0 + span * i as f64 / n as f64)).collect();
-        UniformTable { x0, inv_h: n as f64 / span, y }
+        let y = (0..=n)
+            .map(|i| t.eval(x0 + span * i as f64 / n as f64))
+            .collect();
+        UniformTable {
+            x0,
+            inv_h: n as f64 / span,
+            y,
+        }
     }
 
     /// Number of intervals.
@@ -110,7 +116,15 @@ impl UniformTable {
     pub fn eval(&self, x: f64) -> f64 {
         let n = self.y.len() - 1;
         let u = (x - self.x0) * self.inv_h;
-        let u = if u < 0.0 { 0.0 } else if u > n as f64 { n as f64 } else if u.is_nan() { 0.0 } else { u };
+        let u = if u < 0.0 {
+            0.0
+        } else if u > n as f64 {
+            n as f64
+        } else if u.is_nan() {
+            0.0
+        } else {
+            u
+        };
         // SAFETY: u is finite and in [0, n] (clamped just above), so it fits a u32.
         let i = (unsafe { u.to_int_unchecked::<u32>() } as usize).min(n - 1);
         let f = u - i as f64;
@@ -120,6 +134,9 @@ impl UniformTable {
 
     /// Largest |dy/dx| over the table.
     pub fn max_slope(&self) -> f64 {
-        self.y.windows(2).map(|w| (w[1] - w[0]).abs() * self.inv_h).fold(0.0, f64::max)
+        self.y
+            .windows(2)
+            .map(|w| (w[1] - w[0]).abs() * self.inv_h)
+            .fold(0.0, f64::max)
     }
 }

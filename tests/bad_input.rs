@@ -32,33 +32,51 @@ fn missing_speed_column() {
 #[test]
 fn missing_time_column() {
     let (file, err) = cycle_error("t,speed_mps\n0,0\n1,1\n");
-    assert!(err.starts_with(&format!("{file}:1: field `time_s`: missing column")), "{err}");
+    assert!(
+        err.starts_with(&format!("{file}:1: field `time_s`: missing column")),
+        "{err}"
+    );
 }
 
 #[test]
 fn non_numeric_value() {
     let (file, err) = cycle_error("time_s,speed_mps\n0,0\n1,abc\n2,0\n");
-    assert_eq!(err, format!("{file}:3: field `speed_mps`: expected a number (speed ≥ 0), found `abc`"));
+    assert_eq!(
+        err,
+        format!("{file}:3: field `speed_mps`: expected a number (speed ≥ 0), found `abc`")
+    );
 }
 
 #[test]
 fn nan_and_infinity() {
     let (file, err) = cycle_error("time_s,speed_mps\n0,0\n1,NaN\n");
-    assert_eq!(err, format!("{file}:3: field `speed_mps`: expected a finite number (speed ≥ 0), found `NaN`"));
+    assert_eq!(
+        err,
+        format!("{file}:3: field `speed_mps`: expected a finite number (speed ≥ 0), found `NaN`")
+    );
     let (file, err) = cycle_error("time_s,speed_mps\n0,0\ninf,1\n");
-    assert_eq!(err, format!("{file}:3: field `time_s`: expected a finite number (seconds), found `inf`"));
+    assert_eq!(
+        err,
+        format!("{file}:3: field `time_s`: expected a finite number (seconds), found `inf`")
+    );
 }
 
 #[test]
 fn negative_speed() {
     let (file, err) = cycle_error("time_s,speed_mps\n0,0\n1,2\n2,-0.5\n");
-    assert_eq!(err, format!("{file}:4: field `speed_mps`: expected a speed ≥ 0, found -0.5"));
+    assert_eq!(
+        err,
+        format!("{file}:4: field `speed_mps`: expected a speed ≥ 0, found -0.5")
+    );
 }
 
 #[test]
 fn time_not_increasing() {
     let (file, err) = cycle_error("time_s,speed_mps\n0,0\n1,2\n1,3\n");
-    assert_eq!(err, format!("{file}:4: field `time_s`: expected time to increase, found 1 after 1"));
+    assert_eq!(
+        err,
+        format!("{file}:4: field `time_s`: expected time to increase, found 1 after 1")
+    );
 }
 
 #[test]
@@ -72,14 +90,19 @@ fn empty_file() {
     let (file, err) = cycle_error("");
     assert_eq!(
         err,
-        format!("{file}: empty file: expected a header such as `time_s,speed_mps` and at least 2 samples")
+        format!(
+            "{file}: empty file: expected a header such as `time_s,speed_mps` and at least 2 samples"
+        )
     );
 }
 
 #[test]
 fn malformed_row() {
     let (file, err) = cycle_error("time_s,speed_mps\n0,0\n1,2,3\n");
-    assert!(err.starts_with(&format!("{file}:3: field `(row)`: malformed row")), "{err}");
+    assert!(
+        err.starts_with(&format!("{file}:3: field `(row)`: malformed row")),
+        "{err}"
+    );
 }
 
 #[test]
@@ -94,28 +117,64 @@ fn unknown_cycle_name() {
 #[test]
 fn composite_errors_name_line_and_field() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write(&dir, "day.toml", "segments = [\n  { cycle = \"udds\" },\n  { cycle = \"nope\" },\n]\n");
+    let p = write(
+        &dir,
+        "day.toml",
+        "segments = [\n  { cycle = \"udds\" },\n  { cycle = \"nope\" },\n]\n",
+    );
     let f = p.display().to_string();
     let err = cycle::load(&f).unwrap_err().to_string();
-    assert!(err.starts_with(&format!("{f}:3: field `cycle`: unknown cycle `nope`")), "{err}");
-    let p = write(&dir, "day2.toml", "segments = [\n  { idle_s = 10, cycle = \"udds\" },\n]\n");
+    assert!(
+        err.starts_with(&format!("{f}:3: field `cycle`: unknown cycle `nope`")),
+        "{err}"
+    );
+    let p = write(
+        &dir,
+        "day2.toml",
+        "segments = [\n  { idle_s = 10, cycle = \"udds\" },\n]\n",
+    );
     let f = p.display().to_string();
     let err = cycle::load(&f).unwrap_err().to_string();
-    assert_eq!(err, format!("{f}:2: field `segment`: expected exactly one of `cycle`, `idle_s` or `group`"));
-    let p = write(&dir, "day3.toml", "segments = [\n  { cycle = \"udds\", repeat = 0 },\n]\n");
+    assert_eq!(
+        err,
+        format!("{f}:2: field `segment`: expected exactly one of `cycle`, `idle_s` or `group`")
+    );
+    let p = write(
+        &dir,
+        "day3.toml",
+        "segments = [\n  { cycle = \"udds\", repeat = 0 },\n]\n",
+    );
     let f = p.display().to_string();
     let err = cycle::load(&f).unwrap_err().to_string();
-    assert_eq!(err, format!("{f}:2: field `repeat`: expected an integer ≥ 1, found 0"));
-    let p = write(&dir, "day4.toml", "segments = [\n  { cycle = \"udds\", speed = 3 },\n]\n");
+    assert_eq!(
+        err,
+        format!("{f}:2: field `repeat`: expected an integer ≥ 1, found 0")
+    );
+    let p = write(
+        &dir,
+        "day4.toml",
+        "segments = [\n  { cycle = \"udds\", speed = 3 },\n]\n",
+    );
     let f = p.display().to_string();
     let err = cycle::load(&f).unwrap_err().to_string();
     assert!(err.starts_with(&format!("{f}:2: field `speed`")), "{err}");
     // A segment that starts moving after one that ended stopped.
     let ramp = write(&dir, "moving.csv", "time_s,speed_mps\n0,5\n1,5\n");
-    let p = write(&dir, "day5.toml", &format!("segments = [\n  {{ cycle = \"udds\" }},\n  {{ cycle = {:?} }},\n]\n", ramp.display().to_string()));
+    let p = write(
+        &dir,
+        "day5.toml",
+        &format!(
+            "segments = [\n  {{ cycle = \"udds\" }},\n  {{ cycle = {:?} }},\n]\n",
+            ramp.display().to_string()
+        ),
+    );
     let f = p.display().to_string();
     let err = cycle::load(&f).unwrap_err().to_string();
-    assert!(err.starts_with(&format!("{f}:3: field `cycle`")) && err.contains("expected segments to meet"), "{err}");
+    assert!(
+        err.starts_with(&format!("{f}:3: field `cycle`"))
+            && err.contains("expected segments to meet"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -133,39 +192,78 @@ fn service_load_errors() {
         ServiceLoad::load(&f).unwrap_err().to_string(),
         format!("{f}:3: field `power_w`: expected a power ≥ 0 W, found -5")
     );
-    let p = write(&dir, "s3.toml", "phases = [ { power_w = 100.0, duration_s = 0.0 } ]\n");
+    let p = write(
+        &dir,
+        "s3.toml",
+        "phases = [ { power_w = 100.0, duration_s = 0.0 } ]\n",
+    );
     let f = p.display().to_string();
     assert_eq!(
         ServiceLoad::load(&f).unwrap_err().to_string(),
         format!("{f}: phases[0].duration_s: expected a duration > 0 s, found 0")
     );
-    assert!(ServiceLoad::load("fridge").unwrap_err().to_string().starts_with("unknown service load `fridge`"));
+    assert!(
+        ServiceLoad::load("fridge")
+            .unwrap_err()
+            .to_string()
+            .starts_with("unknown service load `fridge`")
+    );
 }
 
 #[test]
 fn parameter_errors() {
     use raps::params::{ParamSources, Params};
     let set = |s: &str| {
-        Params::load(&ParamSources { set: vec![s.into()], ..Default::default() })
-            .unwrap_err()
-            .to_string()
+        Params::load(&ParamSources {
+            set: vec![s.into()],
+            ..Default::default()
+        })
+        .unwrap_err()
+        .to_string()
     };
-    assert!(set("vehicle.body.cargo_mass=3").contains("no such parameter"), "{}", set("vehicle.body.cargo_mass=3"));
+    assert!(
+        set("vehicle.body.cargo_mass=3").contains("no such parameter"),
+        "{}",
+        set("vehicle.body.cargo_mass=3")
+    );
     assert!(set("vehicle.body.cargo_mass_kg").contains("expected `path=value`"));
     assert_eq!(
         set("vehicle.body.cargo_mass_kg=-3"),
         "src/presets/gmc_savana_2500.toml: body.cargo_mass_kg: expected a finite number ≥ 0, found -3"
     );
-    assert!(set("vehicle.body.cargo_mass_kg=heavy").contains("expected a float"), "{}", set("vehicle.body.cargo_mass_kg=heavy"));
+    assert!(
+        set("vehicle.body.cargo_mass_kg=heavy").contains("expected a float"),
+        "{}",
+        set("vehicle.body.cargo_mass_kg=heavy")
+    );
     assert!(set("banks.bank.NOPE.price_usd=1").contains("no entry named `NOPE`"));
     let dir = tempfile::tempdir().unwrap();
-    let p = write(&dir, "v.toml", "name = \"x\"\n[body]\nvehicle_mass_kg = \"heavy\"\n");
+    let p = write(
+        &dir,
+        "v.toml",
+        "name = \"x\"\n[body]\nvehicle_mass_kg = \"heavy\"\n",
+    );
     let f = p.display().to_string();
-    let err = Params::load(&ParamSources { vehicle: Some(f.clone()), ..Default::default() }).unwrap_err().to_string();
-    assert!(err.starts_with(&format!("{f}:3: field `body.vehicle_mass_kg`: invalid type")), "{err}");
+    let err = Params::load(&ParamSources {
+        vehicle: Some(f.clone()),
+        ..Default::default()
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.starts_with(&format!(
+            "{f}:3: field `body.vehicle_mass_kg`: invalid type"
+        )),
+        "{err}"
+    );
     let p = write(&dir, "broken.toml", "name = \"x\"\n[body\n");
     let f = p.display().to_string();
-    let err = Params::load(&ParamSources { vehicle: Some(f.clone()), ..Default::default() }).unwrap_err().to_string();
+    let err = Params::load(&ParamSources {
+        vehicle: Some(f.clone()),
+        ..Default::default()
+    })
+    .unwrap_err()
+    .to_string();
     assert!(err.starts_with(&format!("{f}:2:")), "{err}");
 }
 
@@ -173,10 +271,30 @@ fn parameter_errors() {
 fn design_errors() {
     use raps::design::Design;
     let cat = raps::params::Params::defaults().banks;
-    assert!(Design::parse("EV12_8DA_A:2:0.7", &cat).unwrap_err().to_string().contains("found 3 fields"));
-    assert!(Design::parse("EV12_8DA_A:0:0.7:0.8", &cat).unwrap_err().to_string().contains("n must be a whole number ≥ 1"));
-    assert!(Design::parse("XX:1:0.7:0.8", &cat).unwrap_err().to_string().starts_with("unknown battery bank `XX`"));
-    assert!(Design::parse("EV12_8DA_A:1:0.8:0.7", &cat).unwrap_err().to_string().contains("SOC_high must not be below SOC_low"));
+    assert!(
+        Design::parse("EV12_8DA_A:2:0.7", &cat)
+            .unwrap_err()
+            .to_string()
+            .contains("found 3 fields")
+    );
+    assert!(
+        Design::parse("EV12_8DA_A:0:0.7:0.8", &cat)
+            .unwrap_err()
+            .to_string()
+            .contains("n must be a whole number ≥ 1")
+    );
+    assert!(
+        Design::parse("XX:1:0.7:0.8", &cat)
+            .unwrap_err()
+            .to_string()
+            .starts_with("unknown battery bank `XX`")
+    );
+    assert!(
+        Design::parse("EV12_8DA_A:1:0.8:0.7", &cat)
+            .unwrap_err()
+            .to_string()
+            .contains("SOC_high must not be below SOC_low")
+    );
     let d = Design::parse("EV12_8DA_A:2:70:75", &cat).unwrap();
     assert_eq!((d.soc_low, d.soc_high), (0.70, 0.75));
 }
@@ -191,6 +309,9 @@ fn cli_reports_errors_without_panicking() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("bad.csv:3: field `speed_mps`: expected a number"), "{stderr}");
+    assert!(
+        stderr.contains("bad.csv:3: field `speed_mps`: expected a number"),
+        "{stderr}"
+    );
     assert!(!stderr.contains("panicked"), "{stderr}");
 }

@@ -14,7 +14,12 @@ fn params() -> Params {
 }
 
 fn design(case: &Case, bank: &str, n: u32, lo: f64, hi: f64) -> Design {
-    Design { bank: case.params.banks.index_of(bank).unwrap(), banks: n, soc_low: lo, soc_high: hi }
+    Design {
+        bank: case.params.banks.index_of(bank).unwrap(),
+        banks: n,
+        soc_low: lo,
+        soc_high: hi,
+    }
 }
 
 fn trace(case: &Case, d: &Design) -> (Vec<TraceRow>, sim::DayTotals) {
@@ -24,7 +29,12 @@ fn trace(case: &Case, d: &Design) -> (Vec<TraceRow>, sim::DayTotals) {
 }
 
 fn case_on(cycle: &str) -> Case {
-    Case::new(params(), cycle::load(cycle).unwrap(), ServiceLoad::default_reefer()).unwrap()
+    Case::new(
+        params(),
+        cycle::load(cycle).unwrap(),
+        ServiceLoad::default_reefer(),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -91,7 +101,10 @@ fn gear_table_and_kickdown() {
     let sp = step_at(24.0, 25.0);
     assert_eq!(sp.gear, 5);
     let f = 2715.0 * sp.c_mass + sp.c_0;
-    assert!(f * sp.op.k_trac + 20.0 > sp.op.t_max, "should need kickdown");
+    assert!(
+        f * sp.op.k_trac + 20.0 > sp.op.t_max,
+        "should need kickdown"
+    );
     let (g, op, t_base) = sim::steps::kickdown(&v, &sp, f, 0.0, 1.0);
     assert_eq!(g, 3);
     assert!(t_base <= op.t_max);
@@ -112,11 +125,19 @@ fn gear_table_and_kickdown() {
 
 #[test]
 fn battery_current_root_and_discriminant_flag() {
-    for &(v, r, p) in &[(12.5, 0.003, 900.0), (12.5, 0.003, -1100.0), (13.2, 0.04 / 3.0, -300.0), (12.0, 1e-12, 500.0)] {
+    for &(v, r, p) in &[
+        (12.5, 0.003, 900.0),
+        (12.5, 0.003, -1100.0),
+        (13.2, 0.04 / 3.0, -300.0),
+        (12.0, 1e-12, 500.0),
+    ] {
         let (i, bad) = rint_current(v, r, p);
         assert!(!bad);
         // Satisfies (3-37): P = V·I + R·I².
-        assert!((v * i + r * i * i - p).abs() < 1e-9 * p.abs().max(1.0), "{v} {r} {p}: {i}");
+        assert!(
+            (v * i + r * i * i - p).abs() < 1e-9 * p.abs().max(1.0),
+            "{v} {r} {p}: {i}"
+        );
         // The root nearer the ideal current P/V (3-40): the other root is −V/R − I.
         let ideal = p / v;
         assert!((i - ideal).abs() < (i - (-v / r - i)).abs());
@@ -187,7 +208,10 @@ fn engine_off_at_stops_for_raps_and_idling_for_conventional() {
     let case = case_on("industry_partner");
     let d = design(&case, "EV12_8DA_A", 2, 0.70, 0.75);
     let (rows, day) = trace(&case, &d);
-    let stops: Vec<&TraceRow> = rows.iter().filter(|r| case.steps[r.k - 1].moving == false).collect();
+    let stops: Vec<&TraceRow> = rows
+        .iter()
+        .filter(|r| case.steps[r.k - 1].moving == false)
+        .collect();
     assert!(!stops.is_empty());
     for r in &stops {
         assert_eq!(r.engine_on, r.latched, "step {}", r.k);
@@ -198,7 +222,10 @@ fn engine_off_at_stops_for_raps_and_idling_for_conventional() {
             assert!(r.p_aux_w == 0.0 || r.i_a < 0.0);
         }
     }
-    assert_eq!(day.idle_avoided_s, stops.iter().filter(|r| !r.engine_on).count() as f64);
+    assert_eq!(
+        day.idle_avoided_s,
+        stops.iter().filter(|r| !r.engine_on).count() as f64
+    );
     let mut conv = Vec::new();
     sim::conventional::simulate(&case, &mut conv);
     for r in conv.iter().filter(|r| !case.steps[r.k - 1].moving) {
@@ -207,7 +234,12 @@ fn engine_off_at_stops_for_raps_and_idling_for_conventional() {
         assert!(r.fuel_lps > 0.0);
     }
     // The conventional van's service unit costs fuel: more than with no service load.
-    let no_load = Case::new(params(), cycle::load("industry_partner").unwrap(), ServiceLoad::load("none").unwrap()).unwrap();
+    let no_load = Case::new(
+        params(),
+        cycle::load("industry_partner").unwrap(),
+        ServiceLoad::load("none").unwrap(),
+    )
+    .unwrap();
     assert!(case.conventional.fuel_l > no_load.conventional.fuel_l + 0.5);
 }
 
@@ -223,8 +255,16 @@ fn regen_only_when_braking_above_threshold_and_not_full() {
         if r.mode == GenMode::Regen {
             regen_steps += 1;
             let f = case.design_model(&d).mass_kg * sp.c_mass + sp.c_0;
-            assert!(sp.moving && f < 0.0, "regen while not braking at step {}", r.k);
-            assert!(sp.v_mean_mps * 3.6 > 16.0, "regen below 16 km/h at step {}", r.k);
+            assert!(
+                sp.moving && f < 0.0,
+                "regen while not braking at step {}",
+                r.k
+            );
+            assert!(
+                sp.v_mean_mps * 3.6 > 16.0,
+                "regen below 16 km/h at step {}",
+                r.k
+            );
             assert!(soc_start < 1.0);
             // No engine charging while braking: the engine torque is the drive torque + T_R.
             assert!(r.fuel_lps == 0.0 || r.t_e > 0.0);
@@ -240,10 +280,18 @@ fn regen_only_when_braking_above_threshold_and_not_full() {
     let mut p = params();
     p.vehicle.control.soc_initial = 1.0;
     p.vehicle.control.soc_max = 1.0;
-    let full = Case::new(p, cycle::load("hwfet").unwrap(), ServiceLoad::load("none").unwrap()).unwrap();
+    let full = Case::new(
+        p,
+        cycle::load("hwfet").unwrap(),
+        ServiceLoad::load("none").unwrap(),
+    )
+    .unwrap();
     let d = design(&full, "EV12_8DA_A", 1, 0.70, 0.75);
     let (rows, _) = trace(&full, &d);
-    assert!(rows.iter().all(|r| r.mode != GenMode::Regen && (r.soc - 1.0).abs() < 1e-12));
+    assert!(
+        rows.iter()
+            .all(|r| r.mode != GenMode::Regen && (r.soc - 1.0).abs() < 1e-12)
+    );
 }
 
 #[test]
@@ -261,14 +309,22 @@ fn deceleration_fuel_cut_off() {
             assert!(r.fuel_lps > 0.0);
         }
     }
-    assert!(cut > 50, "UDDS has many coasting/braking steps, found {cut}");
+    assert!(
+        cut > 50,
+        "UDDS has many coasting/braking steps, found {cut}"
+    );
 }
 
 #[test]
 fn soc_bookkeeping_and_clamping() {
     // A tiny pack fills up: SOC is clamped at SOC_max, never above; throughput counts the
     // clamped changes only.
-    let case = Case::new(params(), cycle::load("hwfet").unwrap(), ServiceLoad::load("none").unwrap()).unwrap();
+    let case = Case::new(
+        params(),
+        cycle::load("hwfet").unwrap(),
+        ServiceLoad::load("none").unwrap(),
+    )
+    .unwrap();
     let d = design(&case, "ANR26650_4S", 3, 0.30, 0.99);
     let (rows, day) = trace(&case, &d);
     assert!(day.clamped_steps > 0);
@@ -305,7 +361,10 @@ fn end_of_day_and_costs_follow_the_thesis_tables() {
     assert!((e.costs.plug_in - e.plug_in_kwh * 0.14 * days).abs() < 1e-9);
     assert!((e.full_cycles_per_day - 0.5 * (e.day.soc_throughput + soc_charge)).abs() < 1e-12);
     assert!((e.costs.payback_years - e.costs.initial / (e.costs.fuel_saving / 5.0)).abs() < 1e-9);
-    assert!((e.costs.total_saving - (e.costs.fuel_saving - e.costs.initial - e.costs.plug_in)).abs() < 1e-6);
+    assert!(
+        (e.costs.total_saving - (e.costs.fuel_saving - e.costs.initial - e.costs.plug_in)).abs()
+            < 1e-6
+    );
     assert!((e.costs.objective - (e.costs.fuel + e.costs.plug_in + e.costs.initial)).abs() < 1e-6);
     assert!((e.co2_kg_per_day - 2.31 * e.fuel_l_per_day).abs() < 1e-12);
 }
@@ -323,13 +382,22 @@ fn uniform_ocv_grid_is_the_same_curve() {
         assert!(u.eval(-0.5) == t.eval(0.0) && u.eval(1.5) == t.eval(1.0));
     }
     let lead = raps::table::UniformTable::resample(
-        &raps::table::Table::new(p.banks.chemistry["lead_acid"].ocv_soc.clone(), p.banks.chemistry["lead_acid"].ocv_v.clone()).unwrap(),
+        &raps::table::Table::new(
+            p.banks.chemistry["lead_acid"].ocv_soc.clone(),
+            p.banks.chemistry["lead_acid"].ocv_v.clone(),
+        )
+        .unwrap(),
         0.0,
         1.0,
         1000,
     );
     assert_eq!(lead.intervals(), 10);
     let lfp = &p.banks.chemistry["lfp"];
-    let u = raps::table::UniformTable::resample(&raps::table::Table::new(lfp.ocv_soc.clone(), lfp.ocv_v.clone()).unwrap(), 0.0, 1.0, 1000);
+    let u = raps::table::UniformTable::resample(
+        &raps::table::Table::new(lfp.ocv_soc.clone(), lfp.ocv_v.clone()).unwrap(),
+        0.0,
+        1.0,
+        1000,
+    );
     assert_eq!(u.intervals(), 20);
 }

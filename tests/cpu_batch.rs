@@ -9,11 +9,18 @@ use raps::sim::{self, Case};
 #[test]
 fn cpu_backend_is_bit_identical_to_the_reference() {
     for name in ["industry_partner", "nycc"] {
-        let case = Case::new(Params::defaults(), cycle::load(name).unwrap(), ServiceLoad::default_reefer()).unwrap();
+        let case = Case::new(
+            Params::defaults(),
+            cycle::load(name).unwrap(),
+            ServiceLoad::default_reefer(),
+        )
+        .unwrap();
         // 203 designs: groups of the lockstep width plus a remainder.
         let designs = random_designs(&case.params.banks, case.peak_service_w, 203, 12, 11);
         for threads in [1, 2] {
-            let got = CpuEvaluator::new(Some(threads)).evaluate(&case, &designs).unwrap();
+            let got = CpuEvaluator::new(Some(threads))
+                .evaluate(&case, &designs)
+                .unwrap();
             assert_eq!(got.len(), designs.len());
             for (d, e) in designs.iter().zip(&got) {
                 let reference = sim::evaluate(&case, d);
@@ -25,13 +32,26 @@ fn cpu_backend_is_bit_identical_to_the_reference() {
 
 #[test]
 fn bad_designs_are_errors_not_panics() {
-    let case = Case::new(Params::defaults(), cycle::load("nycc").unwrap(), ServiceLoad::default_reefer()).unwrap();
+    let case = Case::new(
+        Params::defaults(),
+        cycle::load("nycc").unwrap(),
+        ServiceLoad::default_reefer(),
+    )
+    .unwrap();
     let mut ev = CpuEvaluator::new(Some(1));
     let mut d = random_designs(&case.params.banks, case.peak_service_w, 3, 2, 1);
     d[1].bank = 99;
     let err = ev.evaluate(&case, &d).unwrap_err().to_string();
-    assert!(err.contains("design 1: bank index 99 out of range"), "{err}");
+    assert!(
+        err.contains("design 1: bank index 99 out of range"),
+        "{err}"
+    );
     d[1].bank = 0;
     d[2].banks = 0;
-    assert!(ev.evaluate(&case, &d).unwrap_err().to_string().contains("design 2: 0 banks"));
+    assert!(
+        ev.evaluate(&case, &d)
+            .unwrap_err()
+            .to_string()
+            .contains("design 2: 0 banks")
+    );
 }

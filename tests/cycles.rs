@@ -15,7 +15,11 @@ fn shipped_traces_match_their_provenance_table() {
         let c = cycle::load(name).unwrap();
         assert_eq!(c.speed_mps.len(), samples, "{name} samples");
         assert_eq!(c.duration_s(), duration, "{name} duration");
-        assert!((c.distance_km() - km).abs() < 0.0005, "{name}: {} km vs {km}", c.distance_km());
+        assert!(
+            (c.distance_km() - km).abs() < 0.0005,
+            "{name}: {} km vs {km}",
+            c.distance_km()
+        );
         assert!(c.notices.is_empty(), "{name} should need no resampling");
     }
 }
@@ -24,10 +28,18 @@ fn shipped_traces_match_their_provenance_table() {
 fn composite_days_expand_to_model_figures() {
     let ip = cycle::load("industry_partner").unwrap();
     assert_eq!(ip.duration_s(), 8315.0);
-    assert!((ip.distance_km() - 92.0).abs() < 0.05, "{}", ip.distance_km());
+    assert!(
+        (ip.distance_km() - 92.0).abs() < 0.05,
+        "{}",
+        ip.distance_km()
+    );
     let g = cycle::load("general").unwrap();
     assert_eq!(g.duration_s(), 18040.0);
-    assert!((g.distance_km() - 183.2).abs() < 0.05, "{}", g.distance_km());
+    assert!(
+        (g.distance_km() - 183.2).abs() < 0.05,
+        "{}",
+        g.distance_km()
+    );
 }
 
 #[test]
@@ -53,7 +65,11 @@ fn composite_structure_is_what_model_md_describes() {
 #[test]
 fn user_composite_with_relative_paths_and_groups() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("ramp.csv"), "time_s,speed_kmh\n0,0\n1,36\n2,36\n3,0\n").unwrap();
+    std::fs::write(
+        dir.path().join("ramp.csv"),
+        "time_s,speed_kmh\n0,0\n1,36\n2,36\n3,0\n",
+    )
+    .unwrap();
     std::fs::write(
         dir.path().join("day.toml"),
         "segments = [ { group = [ { cycle = \"ramp.csv\" }, { idle_s = 5 } ], repeat = 2 }, { cycle = \"nycc\" } ]\n",

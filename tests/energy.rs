@@ -71,7 +71,10 @@ fn grade_adds_potential_energy() {
         grade: Vec::new(),
         notices: Vec::new(),
     };
-    let hill = DriveCycle { grade: vec![0.02; 101], ..flat.clone() };
+    let hill = DriveCycle {
+        grade: vec![0.02; 101],
+        ..flat.clone()
+    };
     let body = savana_body();
     let m = 2715.0;
     let theta = 0.02f64.atan();
@@ -79,7 +82,10 @@ fn grade_adds_potential_energy() {
     let e_hill = wheel_energy_j(&body, &hill, m, false);
     let rr = body.rolling_resistance * m * body.gravity_mps2 * 1000.0;
     let expected = e_flat - rr + rr * theta.cos() + m * body.gravity_mps2 * theta.sin() * 1000.0;
-    assert!(((e_hill - expected) / expected).abs() < 1e-9, "{e_hill} vs {expected}");
+    assert!(
+        ((e_hill - expected) / expected).abs() < 1e-9,
+        "{e_hill} vs {expected}"
+    );
 }
 
 /// NREL FASTSim's positive tractive energy for the same vehicle (M = 2715 kg, C_D 0.32,
@@ -90,7 +96,10 @@ fn positive_tractive_energy_matches_fastsim() {
     let body = savana_body();
     for (name, expected_kwh) in [("udds", 2.587), ("hwfet", 3.437)] {
         let c = cycle::load(name).unwrap();
-        let body_no_rot = Body { rotating_mass_kg: 0.0, ..body.clone() };
+        let body_no_rot = Body {
+            rotating_mass_kg: 0.0,
+            ..body.clone()
+        };
         let kwh = wheel_energy_j(&body_no_rot, &c, 2715.0, true) / 3.6e6;
         assert!(
             ((kwh - expected_kwh) / expected_kwh).abs() < 1e-3,

@@ -12,7 +12,12 @@ use raps::sweep::{Grid, GridSpec, default_max_banks};
 struct Best(Leaders);
 
 impl Sink for Best {
-    fn chunk(&mut self, first: u64, _d: &[Design], evals: &[Vec<Evaluation>]) -> anyhow::Result<()> {
+    fn chunk(
+        &mut self,
+        first: u64,
+        _d: &[Design],
+        evals: &[Vec<Evaluation>],
+    ) -> anyhow::Result<()> {
         for (j, e) in evals[0].iter().enumerate() {
             self.0.offer(Ranked {
                 index: first + j as u64,
@@ -35,12 +40,19 @@ fn gpu_sweep_best_matches_cpu_sweep_best() {
         Ok(g) => g,
         Err(e) if require => panic!("RAPS_REQUIRE_GPU=1 but no GPU evaluator: {e}"),
         Err(e) => {
-            eprintln!("notice: skipping GPU sweep test ({e}); set RAPS_REQUIRE_GPU=1 to make this fail");
+            eprintln!(
+                "notice: skipping GPU sweep test ({e}); set RAPS_REQUIRE_GPU=1 to make this fail"
+            );
             return;
         }
     };
     let p = Params::defaults();
-    let case = Case::new(p.clone(), cycle::load("industry_partner").unwrap(), ServiceLoad::default_reefer()).unwrap();
+    let case = Case::new(
+        p.clone(),
+        cycle::load("industry_partner").unwrap(),
+        ServiceLoad::default_reefer(),
+    )
+    .unwrap();
     let cat = &p.banks;
     let spec = GridSpec {
         banks: cat.bank.iter().map(|b| b.name.clone()).collect(),
@@ -53,15 +65,30 @@ fn gpu_sweep_best_matches_cpu_sweep_best() {
             .iter()
             .map(|b| {
                 let n = b.min_banks(case.peak_service_w);
-                (n, default_max_banks(b.price_usd, p.economics.battery_tax, 5000.0, n))
+                (
+                    n,
+                    default_max_banks(b.price_usd, p.economics.battery_tax, 5000.0, n),
+                )
             })
             .collect(),
     };
     let grid = Grid::new(spec, cat).unwrap();
-    let cfg = SweepConfig { chunk: 4096, stop_after_chunks: None };
+    let cfg = SweepConfig {
+        chunk: 4096,
+        stop_after_chunks: None,
+    };
     let mut best = |ev: &mut dyn Evaluator| {
         let mut sink = Best(Leaders::new(1));
-        run::run(&grid, 0..grid.total, std::slice::from_ref(&case), ev, &cfg, &mut sink, None).unwrap();
+        run::run(
+            &grid,
+            0..grid.total,
+            std::slice::from_ref(&case),
+            ev,
+            &cfg,
+            &mut sink,
+            None,
+        )
+        .unwrap();
         sink.0.top[0].clone()
     };
     let g = best(&mut gpu);
@@ -75,5 +102,8 @@ fn gpu_sweep_best_matches_cpu_sweep_best() {
         c.design,
         c.objective
     );
-    eprintln!("{} designs: GPU best index {}, CPU best index {}, rel {rel:e}", grid.total, g.index, c.index);
+    eprintln!(
+        "{} designs: GPU best index {}, CPU best index {}, rel {rel:e}",
+        grid.total, g.index, c.index
+    );
 }

@@ -10,8 +10,12 @@ use std::sync::OnceLock;
 fn case() -> &'static Case {
     static CASE: OnceLock<Case> = OnceLock::new();
     CASE.get_or_init(|| {
-        Case::new(Params::defaults(), cycle::load("industry_partner").unwrap(), ServiceLoad::default_reefer())
-            .unwrap()
+        Case::new(
+            Params::defaults(),
+            cycle::load("industry_partner").unwrap(),
+            ServiceLoad::default_reefer(),
+        )
+        .unwrap()
     })
 }
 
@@ -22,7 +26,12 @@ fn designs() -> impl Strategy<Value = Design> {
         let bb = BankBounds::new(&c.params.banks, bank, c.peak_service_w, 64);
         let soc_low = bb.soc_low_min + a * (bb.soc_low_max() - bb.soc_low_min);
         let soc_high = soc_low + 0.05 + b * (1.0 - soc_low - 0.05);
-        Design { bank, banks: bb.min_banks + extra, soc_low, soc_high }
+        Design {
+            bank,
+            banks: bb.min_banks + extra,
+            soc_low,
+            soc_high,
+        }
     })
 }
 
@@ -30,7 +39,9 @@ fn designs() -> impl Strategy<Value = Design> {
 fn ocv_integral(pack: &raps::vehicle::Pack, a: f64, b: f64) -> f64 {
     let n = 20_000;
     let h = (b - a) / n as f64;
-    (0..n).map(|i| 0.5 * h * (pack.ocv_v(a + i as f64 * h) + pack.ocv_v(a + (i + 1) as f64 * h))).sum()
+    (0..n)
+        .map(|i| 0.5 * h * (pack.ocv_v(a + i as f64 * h) + pack.ocv_v(a + (i + 1) as f64 * h)))
+        .sum()
 }
 
 proptest! {

@@ -13,7 +13,14 @@ fn cases() -> Vec<Case> {
     let p = Params::defaults();
     ["nycc", "udds"]
         .iter()
-        .map(|c| Case::new(p.clone(), cycle::load(c).unwrap(), ServiceLoad::default_reefer()).unwrap())
+        .map(|c| {
+            Case::new(
+                p.clone(),
+                cycle::load(c).unwrap(),
+                ServiceLoad::default_reefer(),
+            )
+            .unwrap()
+        })
         .collect()
 }
 
@@ -56,9 +63,19 @@ fn grid_enumeration_is_complete_ordered_and_in_bounds() {
     let mut seen = std::collections::BTreeSet::new();
     for (i, d) in all.iter().enumerate() {
         assert_eq!(*d, g.design(i as u64), "index {i}");
-        let b = bounds.iter().zip(&g.blocks).find(|(_, bl)| bl.bank == d.bank).unwrap().0;
+        let b = bounds
+            .iter()
+            .zip(&g.blocks)
+            .find(|(_, bl)| bl.bank == d.bank)
+            .unwrap()
+            .0;
         assert!(b.contains(d), "{d:?} outside {b:?}");
-        assert!(seen.insert((d.bank, d.banks, (d.soc_low * 1e6).round() as i64, (d.soc_high * 1e6).round() as i64)));
+        assert!(seen.insert((
+            d.bank,
+            d.banks,
+            (d.soc_low * 1e6).round() as i64,
+            (d.soc_high * 1e6).round() as i64
+        )));
     }
     // Any sub-range decodes the same way.
     assert_eq!(g.designs(1000..1500), all[1000..1500].to_vec());
@@ -83,12 +100,25 @@ fn shards_partition_the_grid() {
     assert_eq!(Shard::parse(" 2 / 8 ").unwrap(), Shard { k: 2, n: 8 });
 }
 
-fn sweep_to(out: &Path, g: &Grid, cs: &[Case], shard: Shard, cfg: &SweepConfig) -> Option<run::Summary> {
+fn sweep_to(
+    out: &Path,
+    g: &Grid,
+    cs: &[Case],
+    shard: Shard,
+    cfg: &SweepConfig,
+) -> Option<run::Summary> {
     let fp = run::fingerprint(g, cs);
     let names = cs.iter().map(|c| c.cycle.name.clone()).collect();
-    let banks = cs[0].params.banks.bank.iter().map(|b| b.name.clone()).collect();
+    let banks = cs[0]
+        .params
+        .banks
+        .bank
+        .iter()
+        .map(|b| b.name.clone())
+        .collect();
     let range = shard.range(g.total);
-    let (mut sink, _) = CsvSink::open(out, &fp, shard, range.clone(), names, banks, 5, false).unwrap();
+    let (mut sink, _) =
+        CsvSink::open(out, &fp, shard, range.clone(), names, banks, 5, false).unwrap();
     let from = sink.manifest.next;
     let mut ev = CpuEvaluator::new(Some(2));
     let end = run::run(g, from..range.end, cs, &mut ev, cfg, &mut sink, None).unwrap();
@@ -103,7 +133,10 @@ fn shard_merge_equals_single_run_and_resume_equals_uninterrupted() {
     let cs = cases();
     let g = grid(&cs[0], 0.05);
     let dir = tempfile::tempdir().unwrap();
-    let cfg = SweepConfig { chunk: 97, stop_after_chunks: None };
+    let cfg = SweepConfig {
+        chunk: 97,
+        stop_after_chunks: None,
+    };
     let single = dir.path().join("single.csv");
     let s1 = sweep_to(&single, &g, &cs, Shard::WHOLE, &cfg).unwrap();
 
@@ -121,30 +154,52 @@ fn shard_merge_equals_single_run_and_resume_equals_uninterrupted() {
     let b = std::fs::read(&merged).unwrap();
     assert!(a == b, "merged CSV differs from the single run");
     assert_eq!(s1.leaders, s2.leaders);
-    assert_eq!(a.iter().filter(|&&c| c == b'\n').count() as u64, 1 + g.total * cs.len() as u64);
+    assert_eq!(
+        a.iter().filter(|&&c| c == b'\n').count() as u64,
+        1 + g.total * cs.len() as u64
+    );
 
     // Interrupt after 2 chunks, then resume (a half-written line at the end is discarded).
     let resumed = dir.path().join("resumed.csv");
-    let stop = SweepConfig { chunk: 97, stop_after_chunks: Some(2) };
+    let stop = SweepConfig {
+        chunk: 97,
+        stop_after_chunks: Some(2),
+    };
     assert!(sweep_to(&resumed, &g, &cs, Shard::WHOLE, &stop).is_none());
     assert!(!resumed.exists() && run::partial_path(&resumed).exists());
     {
         use std::io::Write;
-        let mut f = std::fs::OpenOptions::new().append(true).open(run::partial_path(&resumed)).unwrap();
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(run::partial_path(&resumed))
+            .unwrap();
         f.write_all(b"123,nycc,EV12_14").unwrap();
     }
     let s3 = sweep_to(&resumed, &g, &cs, Shard::WHOLE, &cfg).unwrap();
-    assert!(std::fs::read(&resumed).unwrap() == a, "resumed CSV differs from the uninterrupted run");
+    assert!(
+        std::fs::read(&resumed).unwrap() == a,
+        "resumed CSV differs from the uninterrupted run"
+    );
     assert_eq!(s3.leaders, s1.leaders);
     assert!(!run::manifest_path(&resumed).exists());
 
     // A missing shard or a foreign one is refused.
-    let err = merge(&refs[..2], &dir.path().join("x.csv")).unwrap_err().to_string();
-    assert!(err.contains("do not tile") || err.contains("missing"), "{err}");
+    let err = merge(&refs[..2], &dir.path().join("x.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("do not tile") || err.contains("missing"),
+        "{err}"
+    );
     let other = grid(&cs[0], 0.1);
     let foreign = dir.path().join("foreign.csv");
     sweep_to(&foreign, &other, &cs, Shard { k: 0, n: 3 }, &cfg).unwrap();
-    let err = merge(&[refs[0], refs[1], foreign.as_path()], &dir.path().join("y.csv")).unwrap_err().to_string();
+    let err = merge(
+        &[refs[0], refs[1], foreign.as_path()],
+        &dir.path().join("y.csv"),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("different sweep"), "{err}");
 }
 
@@ -154,7 +209,17 @@ fn sweep_best_is_the_minimum_of_all_rows() {
     let g = grid(&cs[0], 0.05);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("all.csv");
-    let s = sweep_to(&out, &g, &cs, Shard::WHOLE, &SweepConfig { chunk: 500, stop_after_chunks: None }).unwrap();
+    let s = sweep_to(
+        &out,
+        &g,
+        &cs,
+        Shard::WHOLE,
+        &SweepConfig {
+            chunk: 500,
+            stop_after_chunks: None,
+        },
+    )
+    .unwrap();
     let text = std::fs::read_to_string(&out).unwrap();
     for (c, name) in s.cycles.iter().enumerate() {
         let best = text
@@ -164,6 +229,11 @@ fn sweep_best_is_the_minimum_of_all_rows() {
             .map(|l| l.split(',').nth(8).unwrap().parse::<f64>().unwrap())
             .fold(f64::INFINITY, f64::min);
         assert_eq!(s.leaders[c].top[0].objective, best);
-        assert!(s.leaders[c].top.windows(2).all(|w| w[0].objective <= w[1].objective));
+        assert!(
+            s.leaders[c]
+                .top
+                .windows(2)
+                .all(|w| w[0].objective <= w[1].objective)
+        );
     }
 }

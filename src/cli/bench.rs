@@ -30,7 +30,12 @@ pub struct BenchArgs {
 }
 
 /// One timing: best wall time over `repeat` evaluations of `n` designs.
-fn time(ev: &mut dyn Evaluator, case: &Case, n: usize, repeat: usize) -> Result<(f64, Option<f64>)> {
+fn time(
+    ev: &mut dyn Evaluator,
+    case: &Case,
+    n: usize,
+    repeat: usize,
+) -> Result<(f64, Option<f64>)> {
     let designs = random_designs(&case.params.banks, case.peak_service_w, n, 12, 7);
     ev.days(case, &designs[..n.min(64)])?; // warm-up (uploads, pipelines, caches)
     let mut best = f64::INFINITY;
@@ -49,10 +54,24 @@ fn time(ev: &mut dyn Evaluator, case: &Case, n: usize, repeat: usize) -> Result<
 pub fn run(a: &BenchArgs) -> Result<()> {
     let case = Case::new(a.model.params()?, load_cycle(&a.cycle)?, a.model.service()?)?;
     let steps = case.len() as f64;
-    println!("cycle {} ({} steps), best of {}", case.cycle.name, case.len(), a.repeat);
-    println!("{:<44} {:>9} {:>10} {:>16}", "backend", "designs", "seconds", "design-steps/s");
+    println!(
+        "cycle {} ({} steps), best of {}",
+        case.cycle.name,
+        case.len(),
+        a.repeat
+    );
+    println!(
+        "{:<44} {:>9} {:>10} {:>16}",
+        "backend", "designs", "seconds", "design-steps/s"
+    );
     let line = |name: &str, n: usize, s: f64| {
-        println!("{:<44} {:>9} {:>10.4} {:>16.4e}", name, n, s, n as f64 * steps / s);
+        println!(
+            "{:<44} {:>9} {:>10.4} {:>16.4e}",
+            name,
+            n,
+            s,
+            n as f64 * steps / s
+        );
     };
     if a.backend != Backend::Gpu {
         let mut one = CpuEvaluator::new(Some(1));
@@ -72,7 +91,10 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     line("  kernel time only", a.gpu_designs, k);
                 }
             }
-            Err(e) if a.backend == Backend::Gpu || std::env::var("RAPS_REQUIRE_GPU").is_ok_and(|v| v == "1") => {
+            Err(e)
+                if a.backend == Backend::Gpu
+                    || std::env::var("RAPS_REQUIRE_GPU").is_ok_and(|v| v == "1") =>
+            {
                 return Err(e.into());
             }
             Err(e) => println!("gpu: skipped ({e})"),

@@ -22,7 +22,14 @@ pub fn presets() -> Result<()> {
     for b in &p.banks.bank {
         println!(
             "  {:<14} {:<10} {:>6.1} {:>7.1} {:>6.2} {:>7.0} {:>5.2} {:>5}",
-            b.name, b.chemistry, b.nominal_v, b.capacity_ah, b.mass_kg, b.price_usd, b.dod_max, b.min_banks(1100.0)
+            b.name,
+            b.chemistry,
+            b.nominal_v,
+            b.capacity_ah,
+            b.mass_kg,
+            b.price_usd,
+            b.dod_max,
+            b.min_banks(1100.0)
         );
     }
     println!("drive cycles:");
@@ -61,7 +68,11 @@ pub fn params(a: &ParamsArgs) -> Result<()> {
     let params = a.model.params()?;
     let c = load_cycle(&a.cycle)?;
     let service = a.model.service()?;
-    let design = a.design.as_deref().map(|s| Design::parse(s, &params.banks)).transpose()?;
+    let design = a
+        .design
+        .as_deref()
+        .map(|s| Design::parse(s, &params.banks))
+        .transpose()?;
     let design_json = design.map(|d| {
         let b = &params.banks.bank[d.bank];
         json!({
@@ -72,7 +83,9 @@ pub fn params(a: &ParamsArgs) -> Result<()> {
         })
     });
     let service_kind = match &service.kind {
-        cycle::service::ServiceKind::Periodic(p) => json!({"periodic": p.iter().map(|(w, s)| json!({"power_w": w, "duration_s": s})).collect::<Vec<_>>()}),
+        cycle::service::ServiceKind::Periodic(p) => {
+            json!({"periodic": p.iter().map(|(w, s)| json!({"power_w": w, "duration_s": s})).collect::<Vec<_>>()})
+        }
         cycle::service::ServiceKind::Trace(t) => json!({"trace_samples": t.len()}),
     };
     let out = json!({

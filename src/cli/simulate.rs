@@ -97,22 +97,62 @@ fn table(case: &Case, e: Option<&Evaluation>) -> String {
         rows.push((name.to_string(), conv, raps.unwrap_or_default()));
     };
     let r = |f: &dyn Fn(&Evaluation) -> String| e.map(f);
-    row("fuel [L/day]", format!("{:.3}", c.fuel_l), r(&|e| format!("{:.3}", e.fuel_l_per_day)));
+    row(
+        "fuel [L/day]",
+        format!("{:.3}", c.fuel_l),
+        r(&|e| format!("{:.3}", e.fuel_l_per_day)),
+    );
     row(
         "CO2 [kg/day]",
         format!("{:.2}", c.fuel_l * econ.co2_kg_per_l),
         r(&|e| format!("{:.2}", e.co2_kg_per_day)),
     );
-    row("engine on [s]", format!("{:.0}", c.engine_on_s), r(&|e| format!("{:.0}", e.day.engine_on_s)));
-    row("idle avoided [s]", "0".into(), r(&|e| format!("{:.0}", e.day.idle_avoided_s)));
-    row("service load [kWh]", format!("{:.3}", c.service_j / 3.6e6), r(&|e| format!("{:.3}", e.service_kwh)));
-    row("overload steps", format!("{}", c.overload_steps), r(&|e| format!("{}", e.day.overload_steps)));
+    row(
+        "engine on [s]",
+        format!("{:.0}", c.engine_on_s),
+        r(&|e| format!("{:.0}", e.day.engine_on_s)),
+    );
+    row(
+        "idle avoided [s]",
+        "0".into(),
+        r(&|e| format!("{:.0}", e.day.idle_avoided_s)),
+    );
+    row(
+        "service load [kWh]",
+        format!("{:.3}", c.service_j / 3.6e6),
+        r(&|e| format!("{:.3}", e.service_kwh)),
+    );
+    row(
+        "overload steps",
+        format!("{}", c.overload_steps),
+        r(&|e| format!("{}", e.day.overload_steps)),
+    );
     if e.is_some() {
-        row("SOC final / min", String::new(), r(&|e| format!("{:.4} / {:.4}", e.day.soc_final, e.day.soc_min)));
-        row("regen [kWh]", String::new(), r(&|e| format!("{:.3}", e.regen_kwh)));
-        row("engine charge [kWh]", String::new(), r(&|e| format!("{:.3}", e.engine_charge_kwh)));
-        row("plug-in [kWh/day]", String::new(), r(&|e| format!("{:.3}", e.plug_in_kwh)));
-        row("full cycles [1/day]", String::new(), r(&|e| format!("{:.3}", e.full_cycles_per_day)));
+        row(
+            "SOC final / min",
+            String::new(),
+            r(&|e| format!("{:.4} / {:.4}", e.day.soc_final, e.day.soc_min)),
+        );
+        row(
+            "regen [kWh]",
+            String::new(),
+            r(&|e| format!("{:.3}", e.regen_kwh)),
+        );
+        row(
+            "engine charge [kWh]",
+            String::new(),
+            r(&|e| format!("{:.3}", e.engine_charge_kwh)),
+        );
+        row(
+            "plug-in [kWh/day]",
+            String::new(),
+            r(&|e| format!("{:.3}", e.plug_in_kwh)),
+        );
+        row(
+            "full cycles [1/day]",
+            String::new(),
+            r(&|e| format!("{:.3}", e.full_cycles_per_day)),
+        );
         row(
             "flags (root/current/floor/overload)",
             String::new(),
@@ -126,22 +166,57 @@ fn table(case: &Case, e: Option<&Evaluation>) -> String {
                 )
             }),
         );
-        row("feasible", String::new(), r(&|e| (if e.feasible { "yes" } else { "NO" }).into()));
+        row(
+            "feasible",
+            String::new(),
+            r(&|e| (if e.feasible { "yes" } else { "NO" }).into()),
+        );
     }
     let years = econ.years;
     row(
         &format!("fuel cost, {years} y [$]"),
-        format!("{:.0}", c.fuel_l * econ.fuel_price_per_l * econ.horizon_days()),
+        format!(
+            "{:.0}",
+            c.fuel_l * econ.fuel_price_per_l * econ.horizon_days()
+        ),
         r(&|e| format!("{:.0}", e.costs.fuel)),
     );
     if e.is_some() {
-        row("initial cost [$]", String::new(), r(&|e| format!("{:.1}", e.costs.initial)));
-        row(&format!("plug-in cost, {years} y [$]"), String::new(), r(&|e| format!("{:.1}", e.costs.plug_in)));
-        row("fuel saving [$]", String::new(), r(&|e| format!("{:.0}", e.costs.fuel_saving)));
-        row("total saving [$]", String::new(), r(&|e| format!("{:.1}", e.costs.total_saving)));
-        row("payback [years]", String::new(), r(&|e| format!("{:.3}", e.costs.payback_years)));
-        row("net payback [years]", String::new(), r(&|e| format!("{:.3}", e.costs.net_payback_years)));
-        row("objective J [$]", String::new(), r(&|e| format!("{:.1}", e.costs.objective)));
+        row(
+            "initial cost [$]",
+            String::new(),
+            r(&|e| format!("{:.1}", e.costs.initial)),
+        );
+        row(
+            &format!("plug-in cost, {years} y [$]"),
+            String::new(),
+            r(&|e| format!("{:.1}", e.costs.plug_in)),
+        );
+        row(
+            "fuel saving [$]",
+            String::new(),
+            r(&|e| format!("{:.0}", e.costs.fuel_saving)),
+        );
+        row(
+            "total saving [$]",
+            String::new(),
+            r(&|e| format!("{:.1}", e.costs.total_saving)),
+        );
+        row(
+            "payback [years]",
+            String::new(),
+            r(&|e| format!("{:.3}", e.costs.payback_years)),
+        );
+        row(
+            "net payback [years]",
+            String::new(),
+            r(&|e| format!("{:.3}", e.costs.net_payback_years)),
+        );
+        row(
+            "objective J [$]",
+            String::new(),
+            r(&|e| format!("{:.1}", e.costs.objective)),
+        );
     }
     let mut s = format!(
         "cycle {} ({:.0} s, {:.1} km), service load {}\n",
@@ -150,9 +225,21 @@ fn table(case: &Case, e: Option<&Evaluation>) -> String {
         case.cycle.distance_km(),
         case.service.name
     );
-    let title = e.map(|e| e.design.label(&case.params.banks)).unwrap_or_default();
-    let w0 = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0).max(10);
-    s += &format!("{:<w0$}  {:>14}  {:>24}\n", "", "conventional", if e.is_some() { title.as_str() } else { "" });
+    let title = e
+        .map(|e| e.design.label(&case.params.banks))
+        .unwrap_or_default();
+    let w0 = rows
+        .iter()
+        .map(|r| r.0.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(10);
+    s += &format!(
+        "{:<w0$}  {:>14}  {:>24}\n",
+        "",
+        "conventional",
+        if e.is_some() { title.as_str() } else { "" }
+    );
     for (n, a, b) in rows {
         s += &format!("{n:<w0$}  {a:>14}  {b:>24}\n");
     }

@@ -56,12 +56,24 @@ impl StudyArgs {
     pub fn config(&self) -> StudyConfig {
         let d = StudyConfig::default();
         StudyConfig {
-            cycles: if self.cycles.is_empty() { d.cycles } else { self.cycles.clone() },
+            cycles: if self.cycles.is_empty() {
+                d.cycles
+            } else {
+                self.cycles.clone()
+            },
             banks: self.banks.clone(),
             soc_step: if self.full { 0.01 } else { self.soc_step },
             battery_budget: self.battery_budget,
-            ga: d.ga.with_population(self.ga_population).with_max_generations(self.ga_generations).with_seed(self.seed),
-            sa: d.sa.with_chains(self.sa_chains).with_max_iterations(self.sa_iterations).with_seed(self.seed),
+            ga: d
+                .ga
+                .with_population(self.ga_population)
+                .with_max_generations(self.ga_generations)
+                .with_seed(self.seed),
+            sa: d
+                .sa
+                .with_chains(self.sa_chains)
+                .with_max_iterations(self.sa_iterations)
+                .with_seed(self.seed),
             chunk: d.chunk,
         }
     }
@@ -72,7 +84,9 @@ pub fn run(a: &StudyArgs) -> Result<()> {
     let service = a.model.service()?;
     let cfg = a.config();
     let mut evaluator = eval::make(a.backend, a.threads)?;
-    let s = study::run(&cfg, &params, &service, evaluator.as_mut(), &mut |m| eprintln!("{m}"))?;
+    let s = study::run(&cfg, &params, &service, evaluator.as_mut(), &mut |m| {
+        eprintln!("{m}")
+    })?;
     let generated = generated_line(&s, a.backend);
     crate::report::case_study::write(&s, &service, &generated, &a.out)?;
     eprintln!("{generated}");

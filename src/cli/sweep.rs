@@ -13,7 +13,11 @@ use std::time::Instant;
 #[derive(Debug, Args)]
 pub struct SweepArgs {
     /// Drive cycle(s) to evaluate every design on (repeatable).
-    #[arg(long = "cycle", default_value = "industry_partner", value_name = "NAME|FILE")]
+    #[arg(
+        long = "cycle",
+        default_value = "industry_partner",
+        value_name = "NAME|FILE"
+    )]
     pub cycles: Vec<String>,
     /// Restrict to these banks (repeatable; default all catalogue banks).
     #[arg(long = "bank", value_name = "NAME")]
@@ -88,10 +92,17 @@ pub fn grid_from(a: &SweepArgs, case: &Case) -> Result<Grid> {
         let b = &cat.bank[i];
         let n_min = b.min_banks(case.peak_service_w);
         let n_max = a.banks_max.unwrap_or_else(|| {
-            sweep::default_max_banks(b.price_usd, case.params.economics.battery_tax, a.battery_budget, n_min)
+            sweep::default_max_banks(
+                b.price_usd,
+                case.params.economics.battery_tax,
+                a.battery_budget,
+                n_min,
+            )
         });
         if n_max < n_min {
-            bail!("--banks-max {n_max}: bank {n} needs at least {n_min} banks for the service load");
+            bail!(
+                "--banks-max {n_max}: bank {n} needs at least {n_min} banks for the service load"
+            );
         }
         counts.push((n_min, n_max));
     }
@@ -114,7 +125,12 @@ struct LeadersSink {
 }
 
 impl Sink for LeadersSink {
-    fn chunk(&mut self, first: u64, designs: &[crate::design::Design], evals: &[Vec<crate::sim::Evaluation>]) -> Result<()> {
+    fn chunk(
+        &mut self,
+        first: u64,
+        designs: &[crate::design::Design],
+        evals: &[Vec<crate::sim::Evaluation>],
+    ) -> Result<()> {
         for (c, ev) in evals.iter().enumerate() {
             for (j, e) in ev.iter().enumerate().take(designs.len()) {
                 self.leaders[c].offer(ranked(first + j as u64, e));
@@ -156,7 +172,12 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         cases.push(Case::new(params.clone(), load_cycle(c)?, service.clone())?);
     }
     let grid = grid_from(a, &cases[0])?;
-    let shard = a.shard.as_deref().map(Shard::parse).transpose()?.unwrap_or(Shard::WHOLE);
+    let shard = a
+        .shard
+        .as_deref()
+        .map(Shard::parse)
+        .transpose()?
+        .unwrap_or(Shard::WHOLE);
     let range = shard.range(grid.total);
     let cycles: Vec<String> = cases.iter().map(|c| c.cycle.name.clone()).collect();
     let bank_names: Vec<String> = params.banks.bank.iter().map(|b| b.name.clone()).collect();
@@ -172,26 +193,69 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         range.end
     );
     let mut evaluator = eval::make(a.backend, a.threads)?;
-    let cfg = SweepConfig { chunk: a.chunk, stop_after_chunks: None };
+    let cfg = SweepConfig {
+        chunk: a.chunk,
+        stop_after_chunks: None,
+    };
     let started = Instant::now();
     let leaders = if let Some(out) = &a.out {
         let fp = run::fingerprint(&grid, &cases);
-        let (mut sink, resumed) = CsvSink::open(out, &fp, shard, range.clone(), cycles.clone(), bank_names.clone(), a.top.max(1), a.restart)?;
+        let (mut sink, resumed) = CsvSink::open(
+            out,
+            &fp,
+            shard,
+            range.clone(),
+            cycles.clone(),
+            bank_names.clone(),
+            a.top.max(1),
+            a.restart,
+        )?;
         let from = sink.manifest.next;
         if resumed {
-            eprintln!("resuming {} at design {from} of {}..{}", out.display(), range.start, range.end);
+            eprintln!(
+                "resuming {} at design {from} of {}..{}",
+                out.display(),
+                range.start,
+                range.end
+            );
         }
         let pb = progress_bar(range.end - range.start, "designs");
         pb.set_position(from - range.start);
-        run::run(&grid, from..range.end, &cases, evaluator.as_mut(), &cfg, &mut sink, Some(&pb))?;
+        run::run(
+            &grid,
+            from..range.end,
+            &cases,
+            evaluator.as_mut(),
+            &cfg,
+            &mut sink,
+            Some(&pb),
+        )?;
         pb.finish_and_clear();
-        let summary = sink.finish(grid.total, evaluator.describe(), started.elapsed().as_secs_f64())?;
-        eprintln!("wrote {} and {}", out.display(), run::summary_path(out).display());
+        let summary = sink.finish(
+            grid.total,
+            evaluator.describe(),
+            started.elapsed().as_secs_f64(),
+        )?;
+        eprintln!(
+            "wrote {} and {}",
+            out.display(),
+            run::summary_path(out).display()
+        );
         summary.leaders
     } else {
-        let mut sink = LeadersSink { leaders: cycles.iter().map(|_| Leaders::new(a.top.max(1))).collect() };
+        let mut sink = LeadersSink {
+            leaders: cycles.iter().map(|_| Leaders::new(a.top.max(1))).collect(),
+        };
         let pb = progress_bar(range.end - range.start, "designs");
-        run::run(&grid, range.clone(), &cases, evaluator.as_mut(), &cfg, &mut sink, Some(&pb))?;
+        run::run(
+            &grid,
+            range.clone(),
+            &cases,
+            evaluator.as_mut(),
+            &cfg,
+            &mut sink,
+            Some(&pb),
+        )?;
         pb.finish_and_clear();
         sink.leaders
     };
@@ -245,7 +309,12 @@ pub fn print_leaders(cycle: &str, conv_fuel: f64, l: &Leaders, bank_names: &[Str
 pub fn merge(a: &MergeArgs) -> Result<()> {
     let inputs: Vec<&std::path::Path> = a.shards.iter().map(|p| p.as_path()).collect();
     let s = sweep::merge::merge(&inputs, &a.out)?;
-    eprintln!("merged {} shards ({} designs) into {}", inputs.len(), s.total, a.out.display());
+    eprintln!(
+        "merged {} shards ({} designs) into {}",
+        inputs.len(),
+        s.total,
+        a.out.display()
+    );
     for (c, l) in s.cycles.iter().zip(&s.leaders) {
         println!("\n{c}:");
         print_leaders(c, f64::NAN, l, &s.bank_names, a.top);

@@ -99,7 +99,10 @@ fn expand(
     depth: usize,
 ) -> Result<(), InputError> {
     if depth > 16 {
-        return Err(InputError::file(file, "groups nested deeper than 16 levels"));
+        return Err(InputError::file(
+            file,
+            "groups nested deeper than 16 levels",
+        ));
     }
     for seg in segments {
         let line = line_of(text, seg.span().start);
@@ -124,7 +127,17 @@ fn expand(
         }
         for _ in 0..repeat {
             if let Some(g) = &s.group {
-                expand(file, text, base, g, out, grade, any_grade, notices, depth + 1)?;
+                expand(
+                    file,
+                    text,
+                    base,
+                    g,
+                    out,
+                    grade,
+                    any_grade,
+                    notices,
+                    depth + 1,
+                )?;
                 continue;
             }
             let piece = if let Some(c) = &s.cycle {

@@ -148,7 +148,9 @@ pub(crate) fn load_with_base(
     }
     let text = crate::error::read_text(&path)?;
     let file = path.display().to_string();
-    let is_toml = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    let is_toml = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     if is_toml {
         composite::parse(&file, &text, path.parent())
     } else {

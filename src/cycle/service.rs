@@ -90,7 +90,10 @@ impl ServiceLoad {
         }
         let text = read_text(path)?;
         let file = path.display().to_string();
-        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml")) {
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+        {
             parse_periodic(&file, &text)
         } else {
             parse_csv(&file, &text)
@@ -147,19 +150,28 @@ impl ServiceLoad {
 fn parse_periodic(file: &str, text: &str) -> Result<ServiceLoad, InputError> {
     let parsed: PeriodicFile = toml::from_str(text).map_err(|e| toml_error(file, text, &e))?;
     if parsed.phases.is_empty() {
-        return Err(InputError::file(file, "field `phases`: expected at least one phase"));
+        return Err(InputError::file(
+            file,
+            "field `phases`: expected at least one phase",
+        ));
     }
     for (i, p) in parsed.phases.iter().enumerate() {
         if !(p.power_w.is_finite() && p.power_w >= 0.0) {
             return Err(InputError::file(
                 file,
-                format!("phases[{i}].power_w: expected a finite power ≥ 0 W, found {}", p.power_w),
+                format!(
+                    "phases[{i}].power_w: expected a finite power ≥ 0 W, found {}",
+                    p.power_w
+                ),
             ));
         }
         if !(p.duration_s.is_finite() && p.duration_s > 0.0) {
             return Err(InputError::file(
                 file,
-                format!("phases[{i}].duration_s: expected a duration > 0 s, found {}", p.duration_s),
+                format!(
+                    "phases[{i}].duration_s: expected a duration > 0 s, found {}",
+                    p.duration_s
+                ),
             ));
         }
     }
@@ -172,7 +184,13 @@ fn parse_periodic(file: &str, text: &str) -> Result<ServiceLoad, InputError> {
     Ok(ServiceLoad {
         name,
         source: file.into(),
-        kind: ServiceKind::Periodic(parsed.phases.iter().map(|p| (p.power_w, p.duration_s)).collect()),
+        kind: ServiceKind::Periodic(
+            parsed
+                .phases
+                .iter()
+                .map(|p| (p.power_w, p.duration_s))
+                .collect(),
+        ),
     })
 }
 
@@ -221,13 +239,23 @@ fn parse_csv(file: &str, text: &str) -> Result<ServiceLoad, InputError> {
                 .ok()
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| {
-                    InputError::field(file, line, field, format!("expected a finite number, found `{raw}`"))
+                    InputError::field(
+                        file,
+                        line,
+                        field,
+                        format!("expected a finite number, found `{raw}`"),
+                    )
                 })
         };
         let t = get(tc, "time_s")?;
         let p = get(pc, "power_w")?;
         if p < 0.0 {
-            return Err(InputError::field(file, line, "power_w", format!("expected a power ≥ 0 W, found {p}")));
+            return Err(InputError::field(
+                file,
+                line,
+                "power_w",
+                format!("expected a power ≥ 0 W, found {p}"),
+            ));
         }
         if let Some(&(prev, _)) = samples.last() {
             if t <= prev {

@@ -82,7 +82,10 @@ pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputErro
                 file,
                 line,
                 "(row)",
-                format!("malformed row: {e}; expected {} comma-separated fields", headers.len()),
+                format!(
+                    "malformed row: {e}; expected {} comma-separated fields",
+                    headers.len()
+                ),
             )
         })?;
         let line = record.position().map(|p| p.line()).unwrap_or(0);
@@ -134,17 +137,12 @@ pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputErro
     if speeds.len() < 2 {
         return Err(InputError::file(
             file,
-            format!(
-                "expected at least 2 samples, found {}",
-                speeds.len()
-            ),
+            format!("expected at least 2 samples, found {}", speeds.len()),
         ));
     }
 
     let mut notices = Vec::new();
-    let uniform = times
-        .windows(2)
-        .all(|w| ((w[1] - w[0]) - 1.0).abs() < 1e-9);
+    let uniform = times.windows(2).all(|w| ((w[1] - w[0]) - 1.0).abs() < 1e-9);
     if !uniform {
         let (t_new, v_new) = resample(&times, &speeds);
         let g_new = if grades.is_empty() {

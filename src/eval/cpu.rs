@@ -50,9 +50,13 @@ impl Evaluator for CpuEvaluator {
                 .map(|g| {
                     let models: Vec<_> = g.iter().map(|d| case.design_model(d)).collect();
                     if models.len() == LANES {
-                        raps::simulate_lockstep::<LANES>(case, std::array::from_fn(|j| &models[j])).to_vec()
+                        raps::simulate_lockstep::<LANES>(case, std::array::from_fn(|j| &models[j]))
+                            .to_vec()
                     } else {
-                        models.iter().map(|m| raps::simulate(case, m, &mut ())).collect()
+                        models
+                            .iter()
+                            .map(|m| raps::simulate(case, m, &mut ()))
+                            .collect()
                     }
                 })
                 .collect()

@@ -85,10 +85,16 @@ pub fn check_designs(case: &Case, designs: &[Design]) -> Result<(), EvalError> {
             });
         }
         if d.banks == 0 {
-            return Err(EvalError::BadDesign { index, problem: "0 banks".into() });
+            return Err(EvalError::BadDesign {
+                index,
+                problem: "0 banks".into(),
+            });
         }
         if !(d.soc_low.is_finite() && d.soc_high.is_finite()) {
-            return Err(EvalError::BadDesign { index, problem: "non-finite threshold".into() });
+            return Err(EvalError::BadDesign {
+                index,
+                problem: "non-finite threshold".into(),
+            });
         }
     }
     Ok(())

@@ -26,7 +26,10 @@ pub struct Space {
 impl Space {
     /// Bounds of catalogue bank `bank`, if it is in the space.
     pub fn bounds_of(&self, bank: usize) -> Option<&BankBounds> {
-        self.banks.iter().find(|(b, _)| *b == bank).map(|(_, bb)| bb)
+        self.banks
+            .iter()
+            .find(|(b, _)| *b == bank)
+            .map(|(_, bb)| bb)
     }
 
     /// Moves a design into the space (bank must be one of the space's banks).
@@ -40,7 +43,9 @@ impl Space {
 
     /// The space of one bank only.
     pub fn only(&self, bank: usize) -> Option<Space> {
-        self.bounds_of(bank).map(|bb| Space { banks: vec![(bank, *bb)] })
+        self.bounds_of(bank).map(|bb| Space {
+            banks: vec![(bank, *bb)],
+        })
     }
 }
 
@@ -59,7 +64,11 @@ pub struct Counted<P> {
 
 impl<P: Problem> Counted<P> {
     pub fn new(inner: P) -> Self {
-        Counted { inner, evaluations: 0, calls: 0 }
+        Counted {
+            inner,
+            evaluations: 0,
+            calls: 0,
+        }
     }
 }
 

@@ -22,7 +22,11 @@ fn money(x: f64) -> String {
 }
 
 fn years(x: f64) -> String {
-    if x.is_finite() && x >= 0.0 { format!("{x:.2}") } else { "never".into() }
+    if x.is_finite() && x >= 0.0 {
+        format!("{x:.2}")
+    } else {
+        "never".into()
+    }
 }
 
 fn delta(ours: f64, theirs: f64) -> String {
@@ -97,8 +101,19 @@ fn delta_cells(e: &crate::sim::Evaluation, t: &thesis::Optimum) -> Vec<String> {
 fn optima_table(s: &Study, c: &CycleStudy) -> Table {
     let mut t = Table {
         header: [
-            "bank / method", "low SOC %", "high SOC %", "banks", "initial $", "plug-in $", "total added $",
-            "conv. fuel $", "RAPS fuel $", "fuel saving $", "total saving $", "payback y", "J $",
+            "bank / method",
+            "low SOC %",
+            "high SOC %",
+            "banks",
+            "initial $",
+            "plug-in $",
+            "total added $",
+            "conv. fuel $",
+            "RAPS fuel $",
+            "fuel saving $",
+            "total saving $",
+            "payback y",
+            "J $",
         ]
         .iter()
         .map(|s| s.to_string())
@@ -111,14 +126,18 @@ fn optima_table(s: &Study, c: &CycleStudy) -> Table {
         let name = &s.bank_names[b.bank];
         let ti = thesis::BANKS.iter().position(|n| n == name);
         for (m, (label, r)) in [("GA", &c.ga[i]), ("SA", &c.sa[i])].into_iter().enumerate() {
-            t.rows.push([vec![format!("**{name}** {label}")], optimum_cells(&r.best)].concat());
+            t.rows
+                .push([vec![format!("**{name}** {label}")], optimum_cells(&r.best)].concat());
             if let (Some(th), Some(ti)) = (th, ti) {
                 let o = &th[ti][m];
-                t.rows.push([vec![format!("thesis {label}")], thesis_cells(o)].concat());
-                t.rows.push([vec!["Δ".to_string()], delta_cells(&r.best, o)].concat());
+                t.rows
+                    .push([vec![format!("thesis {label}")], thesis_cells(o)].concat());
+                t.rows
+                    .push([vec!["Δ".to_string()], delta_cells(&r.best, o)].concat());
             }
         }
-        t.rows.push([vec![format!("{name} grid optimum")], optimum_cells(&b.best)].concat());
+        t.rows
+            .push([vec![format!("{name} grid optimum")], optimum_cells(&b.best)].concat());
     }
     t
 }
@@ -129,10 +148,20 @@ fn gap(r: &OptResult) -> String {
 
 fn optimiser_table(s: &Study, c: &CycleStudy) -> Table {
     let mut t = Table {
-        header: ["bank", "grid J $", "grid designs", "GA J $", "GA gap", "GA evals", "SA J $", "SA gap", "SA evals"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect(),
+        header: [
+            "bank",
+            "grid J $",
+            "grid designs",
+            "GA J $",
+            "GA gap",
+            "GA evals",
+            "SA J $",
+            "SA gap",
+            "SA evals",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
         rows: Vec::new(),
         numeric: true,
     };
@@ -154,10 +183,18 @@ fn optimiser_table(s: &Study, c: &CycleStudy) -> Table {
         format!("all banks (best: {})", s.bank_names[best.bank]),
         money(best.best.costs.objective),
         c.grid_designs.to_string(),
-        format!("{} ({})", money(c.ga_all.best.costs.objective), s.bank_names[c.ga_all.best.design.bank]),
+        format!(
+            "{} ({})",
+            money(c.ga_all.best.costs.objective),
+            s.bank_names[c.ga_all.best.design.bank]
+        ),
         gap(&c.ga_all),
         c.ga_all.outcome.evaluations.to_string(),
-        format!("{} ({})", money(c.sa_all.best.costs.objective), s.bank_names[c.sa_all.best.design.bank]),
+        format!(
+            "{} ({})",
+            money(c.sa_all.best.costs.objective),
+            s.bank_names[c.sa_all.best.design.bank]
+        ),
         gap(&c.sa_all),
         c.sa_all.outcome.evaluations.to_string(),
     ]);
@@ -175,7 +212,11 @@ fn fuel_table(s: &Study) -> Table {
     let mut rows = Vec::new();
     for (label, scale, pick) in [
         ("fuel, L/day", 1.0, 0usize),
-        (&format!("fuel, L over {} years", s.params.economics.years) as &str, days, 1usize),
+        (
+            &format!("fuel, L over {} years", s.params.economics.years) as &str,
+            days,
+            1usize,
+        ),
     ] {
         let mut ours = vec![format!("{label}")];
         let mut theirs = vec!["thesis".to_string()];
@@ -185,9 +226,28 @@ fn fuel_table(s: &Study) -> Table {
             let t = thesis::fuel(&c.cycle);
             for (k, v) in [c.conventional_fuel_l, raps].into_iter().enumerate() {
                 let v = v * scale;
-                ours.push(if pick == 0 { format!("{v:.2}") } else { format!("{v:.0}") });
-                let tv = t.map(|t| if pick == 0 { [t.per_day.0, t.per_day.1][k] } else { [t.five_years.0, t.five_years.1][k] });
-                theirs.push(tv.map(|x| if pick == 0 { format!("{x:.2}") } else { format!("{x:.0}") }).unwrap_or("—".into()));
+                ours.push(if pick == 0 {
+                    format!("{v:.2}")
+                } else {
+                    format!("{v:.0}")
+                });
+                let tv = t.map(|t| {
+                    if pick == 0 {
+                        [t.per_day.0, t.per_day.1][k]
+                    } else {
+                        [t.five_years.0, t.five_years.1][k]
+                    }
+                });
+                theirs.push(
+                    tv.map(|x| {
+                        if pick == 0 {
+                            format!("{x:.2}")
+                        } else {
+                            format!("{x:.0}")
+                        }
+                    })
+                    .unwrap_or("—".into()),
+                );
                 d.push(tv.map(|x| delta(v, x)).unwrap_or("—".into()));
             }
         }
@@ -195,7 +255,11 @@ fn fuel_table(s: &Study) -> Table {
         rows.push(theirs);
         rows.push(d);
     }
-    Table { header, rows, numeric: true }
+    Table {
+        header,
+        rows,
+        numeric: true,
+    }
 }
 
 fn figures(s: &Study, c: &CycleStudy) -> Result<Vec<Block>> {
@@ -203,13 +267,29 @@ fn figures(s: &Study, c: &CycleStudy) -> Result<Vec<Block>> {
     let tag = &c.cycle;
     let pretty = pretty_cycle(tag);
     let t: Vec<f64> = (0..c.speed_kmh.len()).map(|i| i as f64).collect();
-    let fig = |file: String, caption: String, svg: std::result::Result<String, plots::PlotError>| -> Result<Block> {
-        Ok(Block::Figure { file, caption, svg: svg.map_err(|e| anyhow::anyhow!("plot: {e}"))? })
+    let fig = |file: String,
+               caption: String,
+               svg: std::result::Result<String, plots::PlotError>|
+     -> Result<Block> {
+        Ok(Block::Figure {
+            file,
+            caption,
+            svg: svg.map_err(|e| anyhow::anyhow!("plot: {e}"))?,
+        })
     };
     out.push(fig(
         format!("{tag}_day.svg"),
         format!("{pretty}: speed and service load"),
-        plots::speed_and_load(&format!("{pretty}: speed and service load"), &t, &c.speed_kmh, &c.load_w, Size { width: 900, height: 320 }),
+        plots::speed_and_load(
+            &format!("{pretty}: speed and service load"),
+            &t,
+            &c.speed_kmh,
+            &c.load_w,
+            Size {
+                width: 900,
+                height: 320,
+            },
+        ),
     )?);
     let soc: Vec<Series> = c
         .banks
@@ -222,7 +302,19 @@ fn figures(s: &Study, c: &CycleStudy) -> Result<Vec<Block>> {
     out.push(fig(
         format!("{tag}_soc.svg"),
         format!("{pretty}: SOC over the day at each bank's grid optimum"),
-        plots::line_chart(&format!("{pretty}: SOC at each bank's optimum"), "time [h]", "SOC", &soc, &[], YScale::Linear, Some((0.0, 1.0)), Size { width: 900, height: 360 }),
+        plots::line_chart(
+            &format!("{pretty}: SOC at each bank's optimum"),
+            "time [h]",
+            "SOC",
+            &soc,
+            &[],
+            YScale::Linear,
+            Some((0.0, 1.0)),
+            Size {
+                width: 900,
+                height: 360,
+            },
+        ),
     )?);
     let conv = |r: &OptResult, label: &str| Series {
         label: label.to_string(),
@@ -279,24 +371,46 @@ fn figures(s: &Study, c: &CycleStudy) -> Result<Vec<Block>> {
         .iter()
         .map(|b| Series {
             label: s.bank_names[b.bank].clone(),
-            points: b.by_count.iter().filter(|p| p.1 < INFEASIBLE).map(|&(n, j)| (n as f64, j)).collect(),
+            points: b
+                .by_count
+                .iter()
+                .filter(|p| p.1 < INFEASIBLE)
+                .map(|&(n, j)| (n as f64, j))
+                .collect(),
         })
         .collect();
     out.push(fig(
         format!("{tag}_j_vs_banks.svg"),
         format!("{pretty}: best J over the thresholds vs bank count (feasible counts only)"),
-        plots::marker_chart(&format!("{pretty}: J vs bank count"), "banks in parallel", "best J [$]", &by_n, Size::default()),
+        plots::marker_chart(
+            &format!("{pretty}: J vs bank count"),
+            "banks in parallel",
+            "best J [$]",
+            &by_n,
+            Size::default(),
+        ),
     )?);
     for b in &c.banks {
         let name = &s.bank_names[b.bank];
-        let finite: Vec<f64> = b.landscape.iter().flatten().flatten().cloned().filter(|v| *v < INFEASIBLE).collect();
+        let finite: Vec<f64> = b
+            .landscape
+            .iter()
+            .flatten()
+            .flatten()
+            .cloned()
+            .filter(|v| *v < INFEASIBLE)
+            .collect();
         let lo = finite.iter().cloned().fold(f64::INFINITY, f64::min);
         let z: Vec<Vec<Option<f64>>> = b
             .landscape
             .iter()
             .map(|row| row.iter().map(|v| v.filter(|x| *x < INFEASIBLE)).collect())
             .collect();
-        let clip = if finite.is_empty() { None } else { Some((lo, lo + (lo * 0.05).max(1.0))) };
+        let clip = if finite.is_empty() {
+            None
+        } else {
+            Some((lo, lo + (lo * 0.05).max(1.0)))
+        };
         out.push(fig(
             format!("{tag}_landscape_{name}.svg"),
             format!("{pretty}: J over SOC_low × SOC_high for {name} at {} banks (blank: infeasible or outside the gap; colours clipped at +5 %)", b.best.design.banks),
@@ -353,7 +467,10 @@ their optima (e.g. SOC_low at exactly the floor for SA) are not expected to matc
 /// Builds the report's blocks.
 pub fn blocks(s: &Study, generated: &str) -> Result<Vec<Block>> {
     let mut b = Vec::new();
-    b.push(Block::Heading(1, "RAPS case study: GMC Savana 2500 with an 1100 W reefer".into()));
+    b.push(Block::Heading(
+        1,
+        "RAPS case study: GMC Savana 2500 with an 1100 W reefer".into(),
+    ));
     b.push(Block::Note(generated.to_string()));
     b.push(Block::Paragraph(format!(
         "Reproduces chapter 4 of the thesis: for each composite day and each of the six battery \
@@ -367,7 +484,10 @@ Thesis values are shown beside ours with the relative difference Δ.",
     b.push(Block::Table(fuel_table(s)));
     for c in &s.cycles {
         let name = pretty_cycle(&c.cycle);
-        b.push(Block::Heading(2, format!("{name} ({:.0} s, {:.1} km)", c.duration_s, c.distance_km)));
+        b.push(Block::Heading(
+            2,
+            format!("{name} ({:.0} s, {:.1} km)", c.duration_s, c.distance_km),
+        ));
         let best = &c.banks[c.best_bank].best;
         b.push(Block::Paragraph(format!(
             "Conventional van: {:.2} L/day. Exhaustive optimum: **{}** ×{}, SOC_low {:.2}, SOC_high {:.2}: \
@@ -382,10 +502,22 @@ Thesis values are shown beside ours with the relative difference Δ.",
             money(best.costs.total_saving),
             years(best.costs.payback_years)
         )));
-        let table_no = if c.cycle == "general" { "Table 4-5" } else if c.cycle == "industry_partner" { "Table 4-6" } else { "the thesis' tables" };
-        b.push(Block::Heading(3, format!("Optimal designs per bank (cf. {table_no})")));
+        let table_no = if c.cycle == "general" {
+            "Table 4-5"
+        } else if c.cycle == "industry_partner" {
+            "Table 4-6"
+        } else {
+            "the thesis' tables"
+        };
+        b.push(Block::Heading(
+            3,
+            format!("Optimal designs per bank (cf. {table_no})"),
+        ));
         b.push(Block::Table(optima_table(s, c)));
-        b.push(Block::Heading(3, "Optimisers against the exhaustive grid".into()));
+        b.push(Block::Heading(
+            3,
+            "Optimisers against the exhaustive grid".into(),
+        ));
         b.push(Block::Paragraph(
             "Gap = (J_optimiser − J_grid)/J_grid; negative when the continuous optimiser finds a point between grid nodes.".into(),
         ));
@@ -393,32 +525,79 @@ Thesis values are shown beside ours with the relative difference Δ.",
         b.push(Block::Heading(3, "Figures".into()));
         b.extend(figures(s, c)?);
     }
-    b.push(Block::Heading(2, "Why our numbers differ from the thesis".into()));
+    b.push(Block::Heading(
+        2,
+        "Why our numbers differ from the thesis".into(),
+    ));
     b.push(Block::Paragraph(DIFFERENCES.into()));
     Ok(b)
 }
 
 fn optima_csv(s: &Study) -> String {
-    let mut o = String::from("cycle,bank,method,soc_low,soc_high,banks,feasible,initial_cost,plug_in_cost,total_added,conventional_fuel_cost,fuel_cost,fuel_saving,total_saving,payback_years,net_payback_years,objective,fuel_l_per_day,plug_in_kwh,evaluations,gap\n");
+    let mut o = String::from(
+        "cycle,bank,method,soc_low,soc_high,banks,feasible,initial_cost,plug_in_cost,total_added,conventional_fuel_cost,fuel_cost,fuel_saving,total_saving,payback_years,net_payback_years,objective,fuel_l_per_day,plug_in_kwh,evaluations,gap\n",
+    );
     for c in &s.cycles {
-        let mut row = |bank: &str, method: &str, e: &crate::sim::Evaluation, evals: u64, gap: f64| {
+        let mut row = |bank: &str,
+                       method: &str,
+                       e: &crate::sim::Evaluation,
+                       evals: u64,
+                       gap: f64| {
             let k = &e.costs;
             let _ = writeln!(
                 o,
                 "{},{bank},{method},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{evals},{gap}",
-                c.cycle, e.design.soc_low, e.design.soc_high, e.design.banks, e.feasible as u8, k.initial, k.plug_in,
-                k.total_added, k.conventional_fuel, k.fuel, k.fuel_saving, k.total_saving, k.payback_years,
-                k.net_payback_years, k.objective, e.fuel_l_per_day, e.plug_in_kwh
+                c.cycle,
+                e.design.soc_low,
+                e.design.soc_high,
+                e.design.banks,
+                e.feasible as u8,
+                k.initial,
+                k.plug_in,
+                k.total_added,
+                k.conventional_fuel,
+                k.fuel,
+                k.fuel_saving,
+                k.total_saving,
+                k.payback_years,
+                k.net_payback_years,
+                k.objective,
+                e.fuel_l_per_day,
+                e.plug_in_kwh
             );
         };
         for (i, b) in c.banks.iter().enumerate() {
             let name = &s.bank_names[b.bank];
             row(name, "grid", &b.best, b.designs, 0.0);
-            row(name, "GA", &c.ga[i].best, c.ga[i].outcome.evaluations, c.ga[i].gap);
-            row(name, "SA", &c.sa[i].best, c.sa[i].outcome.evaluations, c.sa[i].gap);
+            row(
+                name,
+                "GA",
+                &c.ga[i].best,
+                c.ga[i].outcome.evaluations,
+                c.ga[i].gap,
+            );
+            row(
+                name,
+                "SA",
+                &c.sa[i].best,
+                c.sa[i].outcome.evaluations,
+                c.sa[i].gap,
+            );
         }
-        row("all", "GA", &c.ga_all.best, c.ga_all.outcome.evaluations, c.ga_all.gap);
-        row("all", "SA", &c.sa_all.best, c.sa_all.outcome.evaluations, c.sa_all.gap);
+        row(
+            "all",
+            "GA",
+            &c.ga_all.best,
+            c.ga_all.outcome.evaluations,
+            c.ga_all.gap,
+        );
+        row(
+            "all",
+            "SA",
+            &c.sa_all.best,
+            c.sa_all.outcome.evaluations,
+            c.sa_all.gap,
+        );
     }
     o
 }
@@ -428,7 +607,11 @@ fn convergence_csv(s: &Study) -> String {
     for c in &s.cycles {
         let mut rows = |run: &str, method: &str, r: &OptResult| {
             for p in &r.outcome.history {
-                let _ = writeln!(o, "{},{run},{method},{},{},{},{}", c.cycle, p.iteration, p.evaluations, p.best, p.mean);
+                let _ = writeln!(
+                    o,
+                    "{},{run},{method},{},{},{},{}",
+                    c.cycle, p.iteration, p.evaluations, p.best, p.mean
+                );
             }
         };
         for (i, b) in c.banks.iter().enumerate() {
@@ -455,18 +638,31 @@ fn by_count_csv(s: &Study) -> String {
 
 /// Writes the report folder `out` atomically: everything goes to a sibling temporary folder
 /// that then replaces `out` (an existing report is removed only once the new one is whole).
-pub fn write(s: &Study, service: &crate::cycle::ServiceLoad, generated: &str, out: &Path) -> Result<()> {
+pub fn write(
+    s: &Study,
+    service: &crate::cycle::ServiceLoad,
+    generated: &str,
+    out: &Path,
+) -> Result<()> {
     let blocks = blocks(s, generated)?;
-    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
-    let name = out.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "report".into());
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_else(|| "report".into());
     let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
     if tmp.exists() {
         std::fs::remove_dir_all(&tmp).ok();
     }
-    std::fs::create_dir_all(tmp.join("figures")).with_context(|| format!("creating {}", tmp.display()))?;
+    std::fs::create_dir_all(tmp.join("figures"))
+        .with_context(|| format!("creating {}", tmp.display()))?;
     let put = |rel: &str, bytes: &[u8]| -> Result<()> {
-        std::fs::write(tmp.join(rel), bytes).with_context(|| format!("writing {}", tmp.join(rel).display()))
+        std::fs::write(tmp.join(rel), bytes)
+            .with_context(|| format!("writing {}", tmp.join(rel).display()))
     };
     for b in &blocks {
         if let Block::Figure { file, svg, .. } = b {
@@ -491,12 +687,17 @@ pub fn write(s: &Study, service: &crate::cycle::ServiceLoad, generated: &str, ou
         })).collect::<Vec<_>>(),
         "backend": s.backend,
     });
-    put("params.json", serde_json::to_string_pretty(&params)?.as_bytes())?;
+    put(
+        "params.json",
+        serde_json::to_string_pretty(&params)?.as_bytes(),
+    )?;
     let old = parent.join(format!(".{name}.old-{}", std::process::id()));
     if out.exists() {
-        std::fs::rename(out, &old).with_context(|| format!("moving the old {} aside", out.display()))?;
+        std::fs::rename(out, &old)
+            .with_context(|| format!("moving the old {} aside", out.display()))?;
     }
-    std::fs::rename(&tmp, out).with_context(|| format!("renaming {} to {}", tmp.display(), out.display()))?;
+    std::fs::rename(&tmp, out)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), out.display()))?;
     if old.exists() {
         std::fs::remove_dir_all(&old).ok();
     }

@@ -20,12 +20,18 @@ pub enum Block {
     Note(String),
     Table(Table),
     /// An SVG figure: file name under `figures/`, caption, SVG text.
-    Figure { file: String, caption: String, svg: String },
+    Figure {
+        file: String,
+        caption: String,
+        svg: String,
+    },
 }
 
 /// Escapes text for HTML.
 pub fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// Markdown inline `code` and **bold** to HTML (enough for our own texts).
@@ -107,7 +113,11 @@ code{{background:#f6f6f6;padding:0 0.2em}}\n</style></head><body>\n",
                 let _ = writeln!(s, "<p>{}</p>", inline_html(t));
             }
             Block::Note(t) => {
-                let _ = writeln!(s, "<blockquote>{}</blockquote>", t.lines().map(inline_html).collect::<Vec<_>>().join("<br>"));
+                let _ = writeln!(
+                    s,
+                    "<blockquote>{}</blockquote>",
+                    t.lines().map(inline_html).collect::<Vec<_>>().join("<br>")
+                );
             }
             Block::Table(t) => {
                 s += "<table><thead><tr>";
@@ -118,7 +128,11 @@ code{{background:#f6f6f6;padding:0 0.2em}}\n</style></head><body>\n",
                 for r in &t.rows {
                     s += "<tr>";
                     for (i, c) in r.iter().enumerate() {
-                        let class = if t.numeric && i > 0 { " class=\"n\"" } else { "" };
+                        let class = if t.numeric && i > 0 {
+                            " class=\"n\""
+                        } else {
+                            ""
+                        };
                         let _ = write!(s, "<td{class}>{}</td>", inline_html(c));
                     }
                     s += "</tr>\n";
@@ -127,7 +141,11 @@ code{{background:#f6f6f6;padding:0 0.2em}}\n</style></head><body>\n",
             }
             Block::Figure { caption, svg, .. } => {
                 let body = svg.find("<svg").map(|i| &svg[i..]).unwrap_or(svg);
-                let _ = writeln!(s, "<figure>{body}<figcaption>{}</figcaption></figure>", esc(caption));
+                let _ = writeln!(
+                    s,
+                    "<figure>{body}<figcaption>{}</figcaption></figure>",
+                    esc(caption)
+                );
             }
         }
     }

@@ -1,9 +1,9 @@
 //! The conventional van's day: engine always on, idling at stops, the service unit driven
 //! mechanically: `T_E = T_drive + T_R + P_aux/(η_aux·ω_E)` (MODEL.md §9, last paragraph).
 
+use super::Case;
 use super::steps::{OperatingPoint, kickdown};
 use super::trace::{GenMode, Observer, TraceRow};
-use super::Case;
 use serde::Serialize;
 
 /// What the conventional van does over the day.
@@ -49,7 +49,11 @@ pub fn simulate<O: Observer>(case: &Case, obs: &mut O) -> ConventionalDay {
                     day.overload_steps += 1;
                 }
             }
-            fuel_l = if t_e > 0.0 { op.fuel_l_per_nm * (t_e + op.t_loss) } else { 0.0 };
+            fuel_l = if t_e > 0.0 {
+                op.fuel_l_per_nm * (t_e + op.t_loss)
+            } else {
+                0.0
+            };
         }
         day.fuel_l += fuel_l;
         day.engine_on_s += dt;

@@ -52,7 +52,11 @@ pub struct Case {
 }
 
 impl Case {
-    pub fn new(params: Params, cycle: DriveCycle, service: ServiceLoad) -> Result<Case, InputError> {
+    pub fn new(
+        params: Params,
+        cycle: DriveCycle,
+        service: ServiceLoad,
+    ) -> Result<Case, InputError> {
         let p_aux = service.per_step(cycle.steps(), cycle.dt_s)?;
         let steps = steps::build(&params.vehicle, &cycle, &p_aux);
         let peak_service_w = p_aux.iter().cloned().fold(0.0, f64::max);
@@ -205,7 +209,9 @@ pub fn finish(case: &Case, d: &Design, model: &DesignModel, day: &DayTotals) -> 
     let ctl = &case.params.vehicle.control;
     let econ_p = &case.params.economics;
     let soc_charge = econ::soc_charge(ctl.plug_in_target_soc, day.soc_final);
-    let plug_in_kwh = model.pack.plug_in_kwh(soc_charge, econ_p.charger_efficiency);
+    let plug_in_kwh = model
+        .pack
+        .plug_in_kwh(soc_charge, econ_p.charger_efficiency);
     let mut flags = 0;
     if day.no_root_steps > 0 {
         flags |= flag::NO_ROOT;

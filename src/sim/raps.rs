@@ -25,7 +25,10 @@ pub fn fmax(a: f64, b: f64) -> f64 {
 /// Engine-charging power: `min(P_max(ω_G), P_cap, η_G·η_link·(T_max − T_base)·ω_E)`, ≥ 0.
 #[inline(always)]
 pub fn engine_charge_power(op: &super::steps::OperatingPoint, t_base: f64, p_cap: f64) -> f64 {
-    fmax(fmin(fmin(op.p_gen_max, p_cap), op.k_head * (op.t_max - t_base)), 0.0)
+    fmax(
+        fmin(fmin(op.p_gen_max, p_cap), op.k_head * (op.t_max - t_base)),
+        0.0,
+    )
 }
 
 /// Design-independent constants of the step, read once per day.
@@ -69,7 +72,12 @@ pub struct DesignState {
 impl DesignState {
     pub fn start(case: &Case) -> DesignState {
         let soc = case.params.vehicle.control.soc_initial;
-        DesignState { soc, latched: false, engine_on_steps: 0, tot: DayTotals::start(soc) }
+        DesignState {
+            soc,
+            latched: false,
+            engine_on_steps: 0,
+            tot: DayTotals::start(soc),
+        }
     }
 
     /// The day's totals once every step is done (with the design-independent service energy
@@ -78,15 +86,31 @@ impl DesignState {
         self.tot.soc_final = self.soc;
         self.tot.service_j = case.service_j;
         self.tot.engine_on_s = self.engine_on_steps as f64 * case.dt_s;
-        self.tot.idle_avoided_s = (case.steps.len() as u32 - self.engine_on_steps) as f64 * case.dt_s;
+        self.tot.idle_avoided_s =
+            (case.steps.len() as u32 - self.engine_on_steps) as f64 * case.dt_s;
         self.tot
     }
 }
 
 /// One step `k` (0-based) of one design: controller, engine, generator, battery, sums.
 #[inline(always)]
-pub fn step<O: Observer>(c: &StepConsts, d: &DesignModel, sp: &StepPoint, k: usize, st: &mut DesignState, obs: &mut O) {
-    let StepConsts { veh, t_r, dt, soc_max, eta_pe, eta_c, eff_min } = *c;
+pub fn step<O: Observer>(
+    c: &StepConsts,
+    d: &DesignModel,
+    sp: &StepPoint,
+    k: usize,
+    st: &mut DesignState,
+    obs: &mut O,
+) {
+    let StepConsts {
+        veh,
+        t_r,
+        dt,
+        soc_max,
+        eta_pe,
+        eta_c,
+        eff_min,
+    } = *c;
     let pack = &d.pack;
     let r = pack.resistance_ohm;
     let soc_per_as = d.soc_per_amp_step;
@@ -147,8 +171,7 @@ pub fn step<O: Observer>(c: &StepConsts, d: &DesignModel, sp: &StepPoint, k: usi
             if t_base > op.t_max {
                 tot.overload_steps += 1;
             }
-            let efficient =
-                veh.engine.efficiency_with_loss(t_base, op.t_loss) >= eff_min;
+            let efficient = veh.engine.efficiency_with_loss(t_base, op.t_loss) >= eff_min;
             if latched || (soc < d.soc_high && efficient) {
                 p_e = engine_charge_power(op, t_base, p_cap);
             }

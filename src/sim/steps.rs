@@ -110,10 +110,13 @@ pub fn build(v: &Vehicle, cycle: &DriveCycle, p_aux_w: &[f64]) -> Vec<StepPoint>
             }
             let v_mean = 0.5 * (v0 + v1);
             let (c_mass, c_0) =
-                v.body.force_coefficients(v_mean, (v1 - v0) / dt, cycle.step_grade(k));
+                v.body
+                    .force_coefficients(v_mean, (v1 - v0) / dt, cycle.step_grade(k));
             let gear = v.driveline.nominal_gear(v_mean);
             let op = OperatingPoint::moving(v, gear, v_mean, dt);
-            let eta_g = v.generator.efficiency_at(v.generator.speed_radps(op.omega_e));
+            let eta_g = v
+                .generator
+                .efficiency_at(v.generator.speed_radps(op.omega_e));
             StepPoint {
                 moving: true,
                 regen_speed: v_mean > regen_min_mps,
@@ -121,7 +124,11 @@ pub fn build(v: &Vehicle, cycle: &DriveCycle, p_aux_w: &[f64]) -> Vec<StepPoint>
                 v_mean_mps: v_mean,
                 c_mass,
                 c_0,
-                k_regen: eta_g * v.control.regen_fraction * eta * v_mean * v.generator.link_efficiency,
+                k_regen: eta_g
+                    * v.control.regen_fraction
+                    * eta
+                    * v_mean
+                    * v.generator.link_efficiency,
                 p_aux_w,
                 op,
             }

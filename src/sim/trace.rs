@@ -76,7 +76,11 @@ pub const CSV_HEADER: &str = "t_start_s,speed_kmh,gear,engine_on,engine_rpm,engi
 pub fn write_csv<W: Write>(out: &mut W, rows: &[TraceRow]) -> std::io::Result<()> {
     writeln!(out, "{CSV_HEADER}")?;
     for r in rows {
-        let soc = if r.soc.is_nan() { String::new() } else { format!("{:.6}", r.soc) };
+        let soc = if r.soc.is_nan() {
+            String::new()
+        } else {
+            format!("{:.6}", r.soc)
+        };
         writeln!(
             out,
             "{},{:.3},{},{},{:.1},{:.3},{:.4},{},{:.2},{:.1},{:.3},{},{},{}",

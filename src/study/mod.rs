@@ -44,7 +44,9 @@ impl Default for StudyConfig {
             banks: Vec::new(),
             soc_step: 0.02,
             battery_budget: 5000.0,
-            ga: ga::GaConfig::default().with_population(64).with_max_generations(60),
+            ga: ga::GaConfig::default()
+                .with_population(64)
+                .with_max_generations(60),
             sa: sa::SaConfig::default()
                 .with_chains(64)
                 .with_max_iterations(150)
@@ -144,8 +146,12 @@ pub fn run(
     evaluator: &mut dyn Evaluator,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Study> {
-    cfg.ga.validate().map_err(|e| anyhow::anyhow!("GA settings: {e}"))?;
-    cfg.sa.validate().map_err(|e| anyhow::anyhow!("SA settings: {e}"))?;
+    cfg.ga
+        .validate()
+        .map_err(|e| anyhow::anyhow!("GA settings: {e}"))?;
+    cfg.sa
+        .validate()
+        .map_err(|e| anyhow::anyhow!("SA settings: {e}"))?;
     let started = Instant::now();
     let cat = &params.banks;
     let bank_names: Vec<String> = if cfg.banks.is_empty() {
@@ -161,7 +167,15 @@ pub fn run(
         for n in &bank_names {
             let b = &cat.bank[cat.index_of(n)?];
             let n_min = b.min_banks(case.peak_service_w);
-            counts.push((n_min, default_max_banks(b.price_usd, params.economics.battery_tax, cfg.battery_budget, n_min)));
+            counts.push((
+                n_min,
+                default_max_banks(
+                    b.price_usd,
+                    params.economics.battery_tax,
+                    cfg.battery_budget,
+                    n_min,
+                ),
+            ));
         }
         let grid = Grid::new(
             GridSpec {
@@ -174,16 +188,24 @@ pub fn run(
             },
             cat,
         )?;
-        progress(&format!("{}: exhaustive grid of {} designs", case.cycle.name, grid.total));
+        progress(&format!(
+            "{}: exhaustive grid of {} designs",
+            case.cycle.name, grid.total
+        ));
         let t = Instant::now();
-        let mut land = Landscape { j: vec![f64::NAN; grid.total as usize] };
+        let mut land = Landscape {
+            j: vec![f64::NAN; grid.total as usize],
+        };
         let pb = crate::cli::sweep::progress_bar(grid.total, "designs");
         crate::sweep::run::run(
             &grid,
             0..grid.total,
             std::slice::from_ref(&case),
             evaluator,
-            &SweepConfig { chunk: cfg.chunk, stop_after_chunks: None },
+            &SweepConfig {
+                chunk: cfg.chunk,
+                stop_after_chunks: None,
+            },
             &mut land,
             Some(&pb),
         )?;
@@ -200,7 +222,10 @@ pub fn run(
             let (bi, _) = js
                 .iter()
                 .enumerate()
-                .fold((0, f64::INFINITY), |acc, (i, &j)| if j < acc.1 { (i, j) } else { acc });
+                .fold(
+                    (0, f64::INFINITY),
+                    |acc, (i, &j)| if j < acc.1 { (i, j) } else { acc },
+                );
             let best_design = designs[bi];
             let mut by_count: Vec<(u32, f64)> = Vec::new();
             for (d, &j) in designs.iter().zip(js) {
@@ -209,8 +234,12 @@ pub fn run(
                     _ => by_count.push((d.banks, j)),
                 }
             }
-            let lows: Vec<f64> = (b.k_low_min..=b.k_low_max).map(|k| k as f64 * step).collect();
-            let highs: Vec<f64> = ((b.k_low_min + b.gap_units)..=b.k_high_max).map(|k| k as f64 * step).collect();
+            let lows: Vec<f64> = (b.k_low_min..=b.k_low_max)
+                .map(|k| k as f64 * step)
+                .collect();
+            let highs: Vec<f64> = ((b.k_low_min + b.gap_units)..=b.k_high_max)
+                .map(|k| k as f64 * step)
+                .collect();
             let mut z = vec![vec![None; lows.len()]; highs.len()];
             for (d, &j) in designs.iter().zip(js) {
                 if d.banks == best_design.banks {
@@ -226,7 +255,11 @@ pub fn run(
             let day = sim::raps::simulate(&case, &model, &mut rows);
             let best = sim::finish(&case, &best_design, &model, &day);
             let soc_trace = std::iter::once((0.0, case.params.vehicle.control.soc_initial))
-                .chain(rows.iter().filter(|r| r.k % 10 == 0).map(|r| (r.t_s + case.dt_s, r.soc)))
+                .chain(
+                    rows.iter()
+                        .filter(|r| r.k % 10 == 0)
+                        .map(|r| (r.t_s + case.dt_s, r.soc)),
+                )
                 .collect();
             banks.push(BankGrid {
                 bank: b.bank,
@@ -241,27 +274,55 @@ pub fn run(
             });
         }
         let best_bank = (0..banks.len())
-            .min_by(|&a, &b| banks[a].best.costs.objective.total_cmp(&banks[b].best.costs.objective))
+            .min_by(|&a, &b| {
+                banks[a]
+                    .best
+                    .costs
+                    .objective
+                    .total_cmp(&banks[b].best.costs.objective)
+            })
             .unwrap_or(0);
 
         // Optimisers per bank and over all banks.
-        let space = Space { banks: banks.iter().map(|b| (b.bank, b.bounds)).collect() };
+        let space = Space {
+            banks: banks.iter().map(|b| (b.bank, b.bounds)).collect(),
+        };
         let mut ga_res = Vec::new();
         let mut sa_res = Vec::new();
         for b in &banks {
             let sub = space.only(b.bank).expect("bank in space");
-            progress(&format!("{}: GA and SA on {}", case.cycle.name, cat.bank[b.bank].name));
-            ga_res.push(optimise(&case, evaluator, &sub, Method::Ga(&cfg.ga), b.best.costs.objective)?);
-            sa_res.push(optimise(&case, evaluator, &sub, Method::Sa(&cfg.sa), b.best.costs.objective)?);
+            progress(&format!(
+                "{}: GA and SA on {}",
+                case.cycle.name, cat.bank[b.bank].name
+            ));
+            ga_res.push(optimise(
+                &case,
+                evaluator,
+                &sub,
+                Method::Ga(&cfg.ga),
+                b.best.costs.objective,
+            )?);
+            sa_res.push(optimise(
+                &case,
+                evaluator,
+                &sub,
+                Method::Sa(&cfg.sa),
+                b.best.costs.objective,
+            )?);
         }
         progress(&format!("{}: GA and SA over all banks", case.cycle.name));
         let j_best = banks[best_bank].best.costs.objective;
         let ga_all = optimise(&case, evaluator, &space, Method::Ga(&cfg.ga), j_best)?;
         let sa_all = optimise(&case, evaluator, &space, Method::Sa(&cfg.sa), j_best)?;
 
-        let load_w: Vec<f64> = case.steps.iter().map(|s| s.p_aux_w).chain(std::iter::once(
-            case.service.power_at(case.cycle.duration_s()),
-        )).collect();
+        let load_w: Vec<f64> = case
+            .steps
+            .iter()
+            .map(|s| s.p_aux_w)
+            .chain(std::iter::once(
+                case.service.power_at(case.cycle.duration_s()),
+            ))
+            .collect();
         cycles.push(CycleStudy {
             cycle: case.cycle.name.clone(),
             duration_s: case.cycle.duration_s(),
@@ -294,7 +355,13 @@ enum Method<'a> {
     Sa(&'a sa::SaConfig),
 }
 
-fn optimise(case: &Case, evaluator: &mut dyn Evaluator, space: &Space, m: Method, j_grid: f64) -> Result<OptResult> {
+fn optimise(
+    case: &Case,
+    evaluator: &mut dyn Evaluator,
+    space: &Space,
+    m: Method,
+    j_grid: f64,
+) -> Result<OptResult> {
     let t = Instant::now();
     let mut problem = Counted::new(RapsProblem { case, evaluator });
     let outcome = match m {

@@ -14,9 +14,15 @@ pub fn merge(inputs: &[&Path], out: &Path) -> Result<Summary> {
     let mut parts: Vec<(Summary, &Path)> = Vec::new();
     for p in inputs {
         let sp = summary_path(p);
-        let text = std::fs::read_to_string(&sp)
-            .with_context(|| format!("{}: missing summary {} (is the shard finished?)", p.display(), sp.display()))?;
-        let s: Summary = serde_json::from_str(&text).with_context(|| format!("{}: not a sweep summary", sp.display()))?;
+        let text = std::fs::read_to_string(&sp).with_context(|| {
+            format!(
+                "{}: missing summary {} (is the shard finished?)",
+                p.display(),
+                sp.display()
+            )
+        })?;
+        let s: Summary = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a sweep summary", sp.display()))?;
         parts.push((s, p));
     }
     parts.sort_by_key(|(s, _)| s.start);
@@ -45,18 +51,28 @@ pub fn merge(inputs: &[&Path], out: &Path) -> Result<Summary> {
         at = s.end;
     }
     if at != first.total {
-        bail!("shards cover designs 0..{at} of {}: some shard is missing", first.total);
+        bail!(
+            "shards cover designs 0..{at} of {}: some shard is missing",
+            first.total
+        );
     }
-    let backends: std::collections::BTreeSet<&str> = parts.iter().map(|(s, _)| s.backend.as_str()).collect();
+    let backends: std::collections::BTreeSet<&str> =
+        parts.iter().map(|(s, _)| s.backend.as_str()).collect();
     if backends.len() > 1 {
-        eprintln!("note: shards were evaluated on different backends ({backends:?}); float32 and float64 results differ slightly");
+        eprintln!(
+            "note: shards were evaluated on different backends ({backends:?}); float32 and float64 results differ slightly"
+        );
     }
     let tmp = out.with_extension("merge.tmp");
     {
-        let mut w = BufWriter::new(std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?);
+        let mut w = BufWriter::new(
+            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?,
+        );
         writeln!(w, "{CSV_HEADER}")?;
         for (_, p) in &parts {
-            let r = BufReader::new(std::fs::File::open(p).with_context(|| format!("opening {}", p.display()))?);
+            let r = BufReader::new(
+                std::fs::File::open(p).with_context(|| format!("opening {}", p.display()))?,
+            );
             let mut lines = r.lines();
             match lines.next() {
                 Some(Ok(h)) if h == CSV_HEADER => {}
@@ -88,7 +104,10 @@ pub fn merge(inputs: &[&Path], out: &Path) -> Result<Summary> {
         elapsed_s: parts.iter().map(|(s, _)| s.elapsed_s).sum(),
         leaders,
     };
-    crate::cli::write_atomic(&summary_path(out), serde_json::to_string_pretty(&summary)?.as_bytes())?;
+    crate::cli::write_atomic(
+        &summary_path(out),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
     std::fs::rename(&tmp, out).with_context(|| format!("renaming to {}", out.display()))?;
     Ok(summary)
 }

@@ -81,10 +81,16 @@ impl Grid {
     pub fn new(spec: GridSpec, cat: &Catalogue) -> Result<Grid, InputError> {
         let step = spec.soc_step;
         if !(step.is_finite() && step >= 1e-4 && step <= 0.5) {
-            return Err(InputError::value("--soc-step", format!("expected a step in [0.0001, 0.5], found {step}")));
+            return Err(InputError::value(
+                "--soc-step",
+                format!("expected a step in [0.0001, 0.5], found {step}"),
+            ));
         }
         if spec.banks.len() != spec.bank_counts.len() || spec.banks.is_empty() {
-            return Err(InputError::value("--bank", "expected at least one bank with a count range"));
+            return Err(InputError::value(
+                "--bank",
+                "expected at least one bank with a count range",
+            ));
         }
         let units = |x: f64| (x / step + 1e-9).floor() as i64;
         let units_up = |x: f64| (x / step - 1e-9).ceil() as i64;
@@ -103,12 +109,26 @@ impl Grid {
             let k_high_max = units(spec.soc_high_max.min(1.0));
             let k_low_min = units_up(spec.soc_low_min.max(floor));
             let k_low_max = units(spec.soc_low_max).min(k_high_max - gap_units);
-            let mut b = Block { bank, n_min, n_max, k_low_min, k_low_max, gap_units, k_high_max, pairs: 0, first };
+            let mut b = Block {
+                bank,
+                n_min,
+                n_max,
+                k_low_min,
+                k_low_max,
+                gap_units,
+                k_high_max,
+                pairs: 0,
+                first,
+            };
             b.pairs = (k_low_min..=k_low_max).map(|k| b.pairs_from(k)).sum();
             first += b.len();
             blocks.push(b);
         }
-        Ok(Grid { spec, blocks, total: first })
+        Ok(Grid {
+            spec,
+            blocks,
+            total: first,
+        })
     }
 
     /// The threshold of `k` grid units: `k/(1/step)` when 1/step is whole (so 0.01 steps
@@ -144,7 +164,12 @@ impl Grid {
     /// The design with global index `i` (< total).
     pub fn design(&self, i: u64) -> Design {
         let (bi, n, k_low, k_high) = self.locate(i);
-        Design { bank: self.blocks[bi].bank, banks: n, soc_low: self.soc(k_low), soc_high: self.soc(k_high) }
+        Design {
+            bank: self.blocks[bi].bank,
+            banks: n,
+            soc_low: self.soc(k_low),
+            soc_high: self.soc(k_high),
+        }
     }
 
     /// Designs with indices in `range` (clipped to the grid), in index order.
@@ -158,7 +183,12 @@ impl Grid {
         let (mut bi, mut n, mut k_low, mut k_high) = self.locate(range.start);
         for _ in range.start..end {
             let b = &self.blocks[bi];
-            out.push(Design { bank: b.bank, banks: n, soc_low: self.soc(k_low), soc_high: self.soc(k_high) });
+            out.push(Design {
+                bank: b.bank,
+                banks: n,
+                soc_low: self.soc(k_low),
+                soc_high: self.soc(k_high),
+            });
             k_high += 1;
             if k_high > b.k_high_max {
                 k_low += 1;
@@ -185,7 +215,10 @@ impl Grid {
 
     /// Checks every design lies inside its bank's bounds.
     pub fn bounds(&self, cat: &Catalogue, peak_service_w: f64) -> Vec<BankBounds> {
-        self.blocks.iter().map(|b| BankBounds::new(cat, b.bank, peak_service_w, b.n_max)).collect()
+        self.blocks
+            .iter()
+            .map(|b| BankBounds::new(cat, b.bank, peak_service_w, b.n_max))
+            .collect()
     }
 }
 
@@ -201,7 +234,12 @@ impl Shard {
 
     /// Parses `K/N`.
     pub fn parse(s: &str) -> Result<Shard, InputError> {
-        let bad = || InputError::value("--shard", format!("expected K/N with 0 ≤ K < N (e.g. 3/16), found `{s}`"));
+        let bad = || {
+            InputError::value(
+                "--shard",
+                format!("expected K/N with 0 ≤ K < N (e.g. 3/16), found `{s}`"),
+            )
+        };
         let (k, n) = s.split_once('/').ok_or_else(bad)?;
         let k: u64 = k.trim().parse().map_err(|_| bad())?;
         let n: u64 = n.trim().parse().map_err(|_| bad())?;
@@ -231,6 +269,10 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// Default largest bank count: what a battery budget buys (at least `n_min`).
 pub fn default_max_banks(price_usd: f64, tax: f64, budget_usd: f64, n_min: u32) -> u32 {
     let per = price_usd * (1.0 + tax);
-    let n = if per > 0.0 { (budget_usd / per).floor() as u32 } else { n_min + 10 };
+    let n = if per > 0.0 {
+        (budget_usd / per).floor() as u32
+    } else {
+        n_min + 10
+    };
     n.max(n_min)
 }

@@ -91,7 +91,11 @@ pub struct Leaders {
 
 impl Leaders {
     pub fn new(k: usize) -> Leaders {
-        Leaders { k, top: Vec::new(), per_bank: Vec::new() }
+        Leaders {
+            k,
+            top: Vec::new(),
+            per_bank: Vec::new(),
+        }
     }
 
     /// Offers a result to both the top list and its bank's best.
@@ -154,7 +158,10 @@ pub struct SweepConfig {
 
 impl Default for SweepConfig {
     fn default() -> Self {
-        SweepConfig { chunk: 16384, stop_after_chunks: None }
+        SweepConfig {
+            chunk: 16384,
+            stop_after_chunks: None,
+        }
     }
 }
 
@@ -198,9 +205,18 @@ pub fn fingerprint(grid: &Grid, cases: &[Case]) -> String {
     for c in cases {
         text += &serde_json::to_string(&c.params).unwrap_or_default();
         text += &c.cycle.name;
-        let speeds: Vec<u8> = c.cycle.speed_mps.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let speeds: Vec<u8> = c
+            .cycle
+            .speed_mps
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
         text += &format!("{:016x}", fnv1a(&speeds));
-        let loads: Vec<u8> = c.steps.iter().flat_map(|s| s.p_aux_w.to_le_bytes()).collect();
+        let loads: Vec<u8> = c
+            .steps
+            .iter()
+            .flat_map(|s| s.p_aux_w.to_le_bytes())
+            .collect();
         text += &format!("{:016x}", fnv1a(&loads));
     }
     format!("{:016x}", fnv1a(text.as_bytes()))
@@ -272,10 +288,15 @@ impl CsvSink {
         let part = partial_path(out);
         let man = manifest_path(out);
         if !restart && man.is_file() && part.is_file() {
-            let text = std::fs::read_to_string(&man).with_context(|| format!("reading {}", man.display()))?;
+            let text = std::fs::read_to_string(&man)
+                .with_context(|| format!("reading {}", man.display()))?;
             let m: Manifest = serde_json::from_str(&text)
                 .with_context(|| format!("{}: not a sweep manifest", man.display()))?;
-            if m.fingerprint != fingerprint || m.shard != shard || m.start != range.start || m.end != range.end {
+            if m.fingerprint != fingerprint
+                || m.shard != shard
+                || m.start != range.start
+                || m.end != range.end
+            {
                 bail!(
                     "{} belongs to a different sweep (fingerprint {}, shard {}/{}); pass --restart to discard it",
                     man.display(),
@@ -284,17 +305,31 @@ impl CsvSink {
                     m.shard.n
                 );
             }
-            let f = OpenOptions::new().write(true).open(&part).with_context(|| format!("opening {}", part.display()))?;
-            f.set_len(m.bytes).with_context(|| format!("truncating {}", part.display()))?;
+            let f = OpenOptions::new()
+                .write(true)
+                .open(&part)
+                .with_context(|| format!("opening {}", part.display()))?;
+            f.set_len(m.bytes)
+                .with_context(|| format!("truncating {}", part.display()))?;
             let mut file = BufWriter::new(f);
             use std::io::Seek;
             file.seek(std::io::SeekFrom::End(0))?;
-            return Ok((CsvSink { out: out.to_path_buf(), file, manifest: m, bank_names }, true));
+            return Ok((
+                CsvSink {
+                    out: out.to_path_buf(),
+                    file,
+                    manifest: m,
+                    bank_names,
+                },
+                true,
+            ));
         }
         if let Some(dir) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
-        let mut file = BufWriter::new(File::create(&part).with_context(|| format!("creating {}", part.display()))?);
+        let mut file = BufWriter::new(
+            File::create(&part).with_context(|| format!("creating {}", part.display()))?,
+        );
         writeln!(file, "{CSV_HEADER}")?;
         let manifest = Manifest {
             fingerprint: fingerprint.to_string(),
@@ -306,7 +341,12 @@ impl CsvSink {
             leaders: cycles.iter().map(|_| Leaders::new(top_k)).collect(),
             cycles,
         };
-        let mut s = CsvSink { out: out.to_path_buf(), file, manifest, bank_names };
+        let mut s = CsvSink {
+            out: out.to_path_buf(),
+            file,
+            manifest,
+            bank_names,
+        };
         s.checkpoint()?;
         Ok((s, false))
     }
@@ -338,7 +378,10 @@ impl CsvSink {
             elapsed_s,
             leaders: m.leaders,
         };
-        crate::cli::write_atomic(&summary_path(&self.out), serde_json::to_string_pretty(&summary)?.as_bytes())?;
+        crate::cli::write_atomic(
+            &summary_path(&self.out),
+            serde_json::to_string_pretty(&summary)?.as_bytes(),
+        )?;
         std::fs::rename(partial_path(&self.out), &self.out)
             .with_context(|| format!("renaming to {}", self.out.display()))?;
         std::fs::remove_file(manifest_path(&self.out)).ok();
@@ -349,13 +392,21 @@ impl CsvSink {
 impl Sink for CsvSink {
     fn chunk(&mut self, first: u64, designs: &[Design], evals: &[Vec<Evaluation>]) -> Result<()> {
         if first != self.manifest.next {
-            bail!("internal: chunk at {first} but the sweep is at {}", self.manifest.next);
+            bail!(
+                "internal: chunk at {first} but the sweep is at {}",
+                self.manifest.next
+            );
         }
         let mut buf = String::with_capacity(designs.len() * evals.len() * 220);
         for (j, d) in designs.iter().enumerate() {
             let index = first + j as u64;
             for (c, ev) in evals.iter().enumerate() {
-                buf += &csv_row(index, &self.manifest.cycles[c], &self.bank_names[d.bank], &ev[j]);
+                buf += &csv_row(
+                    index,
+                    &self.manifest.cycles[c],
+                    &self.bank_names[d.bank],
+                    &ev[j],
+                );
                 self.manifest.leaders[c].offer(Ranked::of(index, &ev[j]));
             }
         }

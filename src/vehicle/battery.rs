@@ -99,7 +99,11 @@ impl Pack {
         let n = banks as f64;
         let curve = Table {
             x: chem.ocv_soc.clone(),
-            y: chem.ocv_v.iter().map(|v| v * bank.nominal_v / chem.nominal_v).collect(),
+            y: chem
+                .ocv_v
+                .iter()
+                .map(|v| v * bank.nominal_v / chem.nominal_v)
+                .collect(),
         };
         let ocv = UniformTable::resample(&curve, 0.0, 1.0, OCV_MAX_INTERVALS);
         Pack {

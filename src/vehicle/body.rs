@@ -37,10 +37,13 @@ impl Body {
     /// `c_mass = a + g·(C_RR·cos θ + sin θ)`, `c_0 = M_rot·a + ½ρ·C_D·A·v̄²`.
     pub fn force_coefficients(&self, v_mean_mps: f64, accel_mps2: f64, grade: f64) -> (f64, f64) {
         let theta = grade.atan();
-        let c_mass = accel_mps2
-            + self.gravity_mps2 * (self.rolling_resistance * theta.cos() + theta.sin());
+        let c_mass =
+            accel_mps2 + self.gravity_mps2 * (self.rolling_resistance * theta.cos() + theta.sin());
         let c_0 = self.rotating_mass_kg * accel_mps2
-            + 0.5 * self.air_density_kgpm3 * self.drag_coefficient * self.frontal_area_m2
+            + 0.5
+                * self.air_density_kgpm3
+                * self.drag_coefficient
+                * self.frontal_area_m2
                 * v_mean_mps
                 * v_mean_mps;
         (c_mass, c_0)
@@ -59,7 +62,8 @@ impl Body {
             return 0.0;
         }
         let v_mean = 0.5 * (v_prev_mps + v_next_mps);
-        let (c_mass, c_0) = self.force_coefficients(v_mean, (v_next_mps - v_prev_mps) / dt_s, grade);
+        let (c_mass, c_0) =
+            self.force_coefficients(v_mean, (v_next_mps - v_prev_mps) / dt_s, grade);
         mass_kg * c_mass + c_0
     }
 }

@@ -80,7 +80,11 @@ impl Engine {
 
     /// Full-load torque at engine speed `omega_radps`, N·m (table by rpm, clamped).
     pub fn max_torque_at(&self, omega_radps: f64) -> f64 {
-        interp(&self.max_torque_rpm, &self.max_torque_nm, omega_radps / RAD_PER_RPM)
+        interp(
+            &self.max_torque_rpm,
+            &self.max_torque_nm,
+            omega_radps / RAD_PER_RPM,
+        )
     }
 
     /// Litres of fuel per second per N·m of `T_E + T_L` at `omega_radps`:

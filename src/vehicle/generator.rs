@@ -50,11 +50,20 @@ impl Generator {
 
     /// Maximum electrical output `P_max(ω_G) = V_bus·I_max(ω_G)`, W.
     pub fn max_power_w(&self, omega_g_radps: f64) -> f64 {
-        self.bus_voltage_v * interp(&self.speed_rpm, &self.max_current_a, omega_g_radps / RAD_PER_RPM)
+        self.bus_voltage_v
+            * interp(
+                &self.speed_rpm,
+                &self.max_current_a,
+                omega_g_radps / RAD_PER_RPM,
+            )
     }
 
     /// Electrical efficiency η_G(ω_G).
     pub fn efficiency_at(&self, omega_g_radps: f64) -> f64 {
-        interp(&self.speed_rpm, &self.efficiency, omega_g_radps / RAD_PER_RPM)
+        interp(
+            &self.speed_rpm,
+            &self.efficiency,
+            omega_g_radps / RAD_PER_RPM,
+        )
     }
 }

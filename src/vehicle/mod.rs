@@ -102,7 +102,10 @@ impl Vehicle {
             return Err("driveline.upshift_kmh: expected increasing speeds".into());
         }
         pos("driveline.final_drive_ratio", d.final_drive_ratio)?;
-        frac("driveline.transmission_efficiency", d.transmission_efficiency)?;
+        frac(
+            "driveline.transmission_efficiency",
+            d.transmission_efficiency,
+        )?;
         frac("driveline.final_drive_efficiency", d.final_drive_efficiency)?;
         let e = &self.engine;
         for (n, v) in [
@@ -136,7 +139,11 @@ impl Vehicle {
                 e.max_rpm, e.idle_rpm
             ));
         }
-        table("engine.max_torque_rpm/max_torque_nm", &e.max_torque_rpm, &e.max_torque_nm)?;
+        table(
+            "engine.max_torque_rpm/max_torque_nm",
+            &e.max_torque_rpm,
+            &e.max_torque_nm,
+        )?;
         if e.max_torque_rpm.len() > 16 {
             return Err("engine.max_torque_rpm: expected at most 16 breakpoints".into());
         }
@@ -146,8 +153,16 @@ impl Vehicle {
         pos("generator.bus_voltage_v", g.bus_voltage_v)?;
         nonneg("generator.mass_kg", g.mass_kg)?;
         nonneg("generator.price_usd", g.price_usd)?;
-        table("generator.speed_rpm/max_current_a", &g.speed_rpm, &g.max_current_a)?;
-        table("generator.speed_rpm/efficiency", &g.speed_rpm, &g.efficiency)?;
+        table(
+            "generator.speed_rpm/max_current_a",
+            &g.speed_rpm,
+            &g.max_current_a,
+        )?;
+        table(
+            "generator.speed_rpm/efficiency",
+            &g.speed_rpm,
+            &g.efficiency,
+        )?;
         if g.speed_rpm.len() > 16 {
             return Err("generator.speed_rpm: expected at most 16 breakpoints".into());
         }
@@ -163,7 +178,10 @@ impl Vehicle {
             return Err("control.soc_initial: expected ≤ control.soc_max".into());
         }
         nonneg("control.efficient_engine_min", c.efficient_engine_min)?;
-        frac("control.power_electronics_efficiency", c.power_electronics_efficiency)?;
+        frac(
+            "control.power_electronics_efficiency",
+            c.power_electronics_efficiency,
+        )?;
         frac("control.aux_drive_efficiency", c.aux_drive_efficiency)?;
         frac("control.coulombic_efficiency", c.coulombic_efficiency)?;
         frac("control.plug_in_target_soc", c.plug_in_target_soc)?;
