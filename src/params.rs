@@ -72,6 +72,8 @@ impl Catalogue {
                     "chemistry.{name}.ocv_soc: expected at most 16 breakpoints"
                 ));
             }
+            // Written so that NaN fails too.
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
             if !(c.nominal_v > 0.0) {
                 return Err(format!("chemistry.{name}.nominal_v: expected > 0"));
             }

@@ -195,7 +195,7 @@ fn latch_hysteresis() {
             assert!(soc_start >= d.soc_high, "latch released at SOC {soc_start}");
         }
         if r.latched == prev {
-            assert!(!(soc_start < d.soc_low && !r.latched));
+            assert!(soc_start >= d.soc_low || r.latched);
         }
         prev = r.latched;
         soc_start = r.soc;
@@ -210,7 +210,7 @@ fn engine_off_at_stops_for_raps_and_idling_for_conventional() {
     let (rows, day) = trace(&case, &d);
     let stops: Vec<&TraceRow> = rows
         .iter()
-        .filter(|r| case.steps[r.k - 1].moving == false)
+        .filter(|r| !case.steps[r.k - 1].moving)
         .collect();
     assert!(!stops.is_empty());
     for r in &stops {

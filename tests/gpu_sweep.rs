@@ -77,7 +77,7 @@ fn gpu_sweep_best_matches_cpu_sweep_best() {
         chunk: 4096,
         stop_after_chunks: None,
     };
-    let mut best = |ev: &mut dyn Evaluator| {
+    let best = |ev: &mut dyn Evaluator| {
         let mut sink = Best(Leaders::new(1));
         run::run(
             &grid,

@@ -80,7 +80,7 @@ impl Grid {
     /// Builds the grid; each bank's SOC_low starts at max(spec.soc_low_min, its floor).
     pub fn new(spec: GridSpec, cat: &Catalogue) -> Result<Grid, InputError> {
         let step = spec.soc_step;
-        if !(step.is_finite() && step >= 1e-4 && step <= 0.5) {
+        if !(step.is_finite() && (1e-4..=0.5).contains(&step)) {
             return Err(InputError::value(
                 "--soc-step",
                 format!("expected a step in [0.0001, 0.5], found {step}"),

@@ -275,6 +275,7 @@ pub struct CsvSink {
 impl CsvSink {
     /// Opens a sweep: resumes a matching interrupted one (unless `restart`), else starts.
     /// Returns the sink and whether it resumed.
+    #[allow(clippy::too_many_arguments)]
     pub fn open(
         out: &Path,
         fingerprint: &str,
