@@ -6,8 +6,10 @@ use crate::design::Design;
 use crate::sim::{Case, DayTotals, raps};
 use rayon::prelude::*;
 
-/// Designs per lockstep group.
-pub const LANES: usize = 4;
+/// Designs per lockstep group. 8 measured faster than 4 on the 2-core development machine
+/// (`raps bench --backend cpu --cpu-designs 4096`: about 130 vs 118 M design-steps/s on two
+/// threads); results do not depend on it.
+pub const LANES: usize = 8;
 
 /// Evaluates designs on a rayon pool.
 pub struct CpuEvaluator {
