@@ -24,6 +24,9 @@ pub struct Economics {
     pub infeasible_penalty: f64,
 }
 
+/// The smallest accepted [`Economics::infeasible_penalty`], $.
+pub const MIN_PENALTY: f64 = 1e6;
+
 impl Economics {
     /// Working days over the horizon.
     pub fn horizon_days(&self) -> f64 {
@@ -39,7 +42,6 @@ impl Economics {
             ),
             ("economics.battery_tax", self.battery_tax),
             ("economics.co2_kg_per_l", self.co2_kg_per_l),
-            ("economics.infeasible_penalty", self.infeasible_penalty),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{n}: expected a finite number ≥ 0, found {v}"));
@@ -52,6 +54,14 @@ impl Economics {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{n}: expected a finite number > 0, found {v}"));
             }
+        }
+        // The optimisers tell infeasible designs by their cost (≥ the penalty), so the penalty
+        // must stand far above any design's 5-year cost.
+        if !(self.infeasible_penalty.is_finite() && self.infeasible_penalty >= MIN_PENALTY) {
+            return Err(format!(
+                "economics.infeasible_penalty: expected a finite number ≥ {MIN_PENALTY:e} (far above any design's cost), found {}",
+                self.infeasible_penalty
+            ));
         }
         if !(self.charger_efficiency > 0.0 && self.charger_efficiency <= 1.0) {
             return Err(format!(

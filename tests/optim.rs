@@ -318,14 +318,17 @@ fn sa_stops_on_stall() {
 
 #[test]
 fn robust_mean_ignores_penalised_members() {
-    assert_eq!(ga::robust_mean(&[1.0, 3.0, 100.0, 200.0]), 2.0);
+    assert_eq!(ga::robust_mean(&[1.0, 3.0, 100.0, 200.0], PENALTY), 2.0);
     assert_eq!(
-        ga::robust_mean(&[1.0, PENALTY + 5.0, PENALTY, PENALTY]),
+        ga::robust_mean(&[1.0, PENALTY + 5.0, PENALTY, PENALTY], PENALTY),
         1.0
     );
-    assert!(ga::robust_mean(&[PENALTY, PENALTY]).is_infinite());
-    assert_eq!(sa::auto_temperature(&[1.0, 3.0, PENALTY]), 2f64.sqrt());
-    assert_eq!(sa::auto_temperature(&[PENALTY, 5.0]), 1.0);
+    assert!(ga::robust_mean(&[PENALTY, PENALTY], PENALTY).is_infinite());
+    assert_eq!(
+        sa::auto_temperature(&[1.0, 3.0, PENALTY], PENALTY),
+        2f64.sqrt()
+    );
+    assert_eq!(sa::auto_temperature(&[PENALTY, 5.0], PENALTY), 1.0);
 }
 
 #[test]

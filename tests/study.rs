@@ -93,6 +93,27 @@ fn optimisers_are_deterministic_for_a_seed() {
     assert_eq!(run(5), run(5));
 }
 
+#[test]
+fn the_objective_tells_optimisers_its_penalty() {
+    use raps::optim::Problem;
+    let mut params = Params::defaults();
+    params.economics.infeasible_penalty = 3e7;
+    let case = raps::sim::Case::new(
+        params,
+        raps::cycle::load("nycc").unwrap(),
+        ServiceLoad::default_reefer(),
+    )
+    .unwrap();
+    let mut ev = CpuEvaluator::new(Some(1));
+    let p = Counted::new(RapsProblem {
+        case: &case,
+        evaluator: &mut ev,
+    });
+    assert_eq!(p.infeasible_at(), 3e7);
+    let f = |d: &[raps::design::Design]| vec![0.0; d.len()];
+    assert_eq!(f.infeasible_at(), ga::PENALTY);
+}
+
 /// Table lines of a Markdown report with every number rounded to 4 significant digits.
 fn tables(md: &str) -> Vec<String> {
     md.lines()

@@ -26,7 +26,7 @@
 //! **Stop rule** (the thesis' "average change in the fitness value less than $50"): after
 //! each generation `g` the *robust mean* `m_g` is taken — the mean cost of the best half of
 //! the population, leaving out members at or above the infeasibility penalty
-//! ([`PENALTY`]); the run stops when `m_g` is finite and the average change per generation
+//! ([`Problem::infeasible_at`]); the run stops when `m_g` is finite and the average change per generation
 //! over the last `S` = [`GaConfig::stall_generations`] generations,
 //! `|m_{g−S} − m_g| / S`, is below [`GaConfig::tolerance`]; otherwise after
 //! [`GaConfig::max_generations`]. [`Outcome::stop`] says which.
@@ -40,7 +40,8 @@ use crate::eval::EvalError;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-/// Costs at or above this are infeasible designs (thesis eq. 4-8 adds `10⁹·ERROR`).
+/// The default penalty of an infeasible design (thesis eq. 4-8 adds `10⁹·ERROR`), used by
+/// [`Problem::infeasible_at`] unless a problem says otherwise.
 pub const PENALTY: f64 = 1e9;
 
 /// Settings of the genetic algorithm.
@@ -252,7 +253,7 @@ pub fn run_with_rng<P: Problem, R: Rng>(
         .collect();
     let mut tracker = Tracker::default();
     let mut costs = tracker.evaluate(problem, &pop)?;
-    let mut means = vec![robust_mean(&costs)];
+    let mut means = vec![robust_mean(&costs, problem.infeasible_at())];
     let mut stop = format!("generation limit ({})", cfg.max_generations);
 
     for g in 1..=cfg.max_generations {
@@ -260,7 +261,7 @@ pub fn run_with_rng<P: Problem, R: Rng>(
             * (1.0 - cfg.mutation_shrink * f64::from(g - 1) / f64::from(cfg.max_generations));
         pop = next_generation(space, cfg, &pop, &costs, scale, rng);
         costs = tracker.evaluate(problem, &pop)?;
-        means.push(robust_mean(&costs));
+        means.push(robust_mean(&costs, problem.infeasible_at()));
         if let Some(change) = converged(&means, cfg.stall_generations, cfg.tolerance) {
             stop = format!(
                 "robust mean cost changed by {change:.3} $/generation over the last {} generations (< {} $)",
@@ -285,15 +286,16 @@ fn converged(means: &[f64], stall: u32, tolerance: f64) -> Option<f64> {
 }
 
 /// Mean cost of the best half of the population, leaving out infeasible members
-/// (cost ≥ [`PENALTY`]); infinite when none of the best half is feasible.
-pub fn robust_mean(costs: &[f64]) -> f64 {
+/// (cost ≥ `infeasible_at`, see [`Problem::infeasible_at`]); infinite when none of the best
+/// half is feasible.
+pub fn robust_mean(costs: &[f64], infeasible_at: f64) -> f64 {
     let mut sorted: Vec<f64> = costs.to_vec();
     sorted.sort_by(f64::total_cmp);
     let half = costs.len().div_ceil(2);
     let feasible: Vec<f64> = sorted[..half]
         .iter()
         .copied()
-        .filter(|c| *c < PENALTY)
+        .filter(|c| *c < infeasible_at)
         .collect();
     if feasible.is_empty() {
         f64::INFINITY

@@ -53,6 +53,12 @@ impl Space {
 pub trait Problem {
     /// Cost of each design, in order.
     fn cost(&mut self, designs: &[Design]) -> Result<Vec<f64>, EvalError>;
+
+    /// Costs at or above this belong to infeasible designs (the penalty of eq. 4-8); the
+    /// optimisers leave them out of the GA's stop rule and the SA's automatic temperature.
+    fn infeasible_at(&self) -> f64 {
+        ga::PENALTY
+    }
 }
 
 /// Wraps a problem and counts every design it evaluates.
@@ -78,6 +84,10 @@ impl<P: Problem> Problem for Counted<P> {
         self.calls += 1;
         self.inner.cost(designs)
     }
+
+    fn infeasible_at(&self) -> f64 {
+        self.inner.infeasible_at()
+    }
 }
 
 /// The RAPS objective J (eq. 4-8) of designs on a case, by an evaluator.
@@ -94,6 +104,10 @@ impl Problem for RapsProblem<'_> {
             .iter()
             .map(|e| e.costs.objective)
             .collect())
+    }
+
+    fn infeasible_at(&self) -> f64 {
+        self.case.params.economics.infeasible_penalty
     }
 }
 

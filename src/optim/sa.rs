@@ -25,9 +25,7 @@
 //!
 //! Deterministic for a seed: one [`StdRng`] drawn in chain order, no threads.
 
-use super::ga::{
-    PENALTY, Tracker, bounds, gauss, random_design, step_count, switch_bank, threshold_range,
-};
+use super::ga::{Tracker, bounds, gauss, random_design, step_count, switch_bank, threshold_range};
 use super::{Outcome, Problem, Space};
 use crate::design::Design;
 use crate::eval::EvalError;
@@ -261,7 +259,7 @@ pub fn run_with_rng<P: Problem, R: Rng>(
     let mut costs = tracker.evaluate(problem, &states)?;
     let t0 = cfg
         .initial_temperature
-        .unwrap_or_else(|| auto_temperature(&costs));
+        .unwrap_or_else(|| auto_temperature(&costs, problem.infeasible_at()));
     let mut temperature = t0;
     let mut reheats = 0;
     let mut stall = Stall::new(tracker.best_cost());
@@ -298,10 +296,14 @@ pub fn run_with_rng<P: Problem, R: Rng>(
     Ok(tracker.finish(stop))
 }
 
-/// The automatic T0: standard deviation of the feasible costs (below [`PENALTY`]), or 1 $
+/// The automatic T0: standard deviation of the feasible costs (below `infeasible_at`), or 1 $
 /// when that is not positive (fewer than two feasible, or all equal).
-pub fn auto_temperature(costs: &[f64]) -> f64 {
-    let feasible: Vec<f64> = costs.iter().copied().filter(|c| *c < PENALTY).collect();
+pub fn auto_temperature(costs: &[f64], infeasible_at: f64) -> f64 {
+    let feasible: Vec<f64> = costs
+        .iter()
+        .copied()
+        .filter(|c| *c < infeasible_at)
+        .collect();
     if feasible.len() < 2 {
         return 1.0;
     }
