@@ -447,6 +447,9 @@ fn simulate_design(
             let f = d.mass_kg * sp.c_mass + sp.c_0;
             if f < 0.0 {
                 // Braking: no engine charging; regen above the speed threshold below SOC_max.
+                // Regen takes α_reg of the braking power at the wheels, not engine power, so T_E
+                // has no generator term here (MODEL §9's `T_E = T_base + P_e/(η_G·η_link·ω_E)` is
+                // read as the engine-charging rule).
                 t_e = f * op.k_brake + t_r;
                 if (sp.flags & STEP_REGEN_SPEED) != 0u && below_max {
                     p_e = max(min(min(op.p_gen_max, -f * sp.k_regen), p_cap), 0.0);

@@ -153,6 +153,9 @@ pub fn step<O: Observer>(
         let f = d.mass_kg * sp.c_mass + sp.c_0;
         if f < 0.0 {
             // Braking: no engine charging; regen above the speed threshold below SOC_max.
+            // Regen takes α_reg of the braking power at the wheels, not engine power, so T_E
+            // has no generator term here (MODEL §9's `T_E = T_base + P_e/(η_G·η_link·ω_E)` is
+            // read as the engine-charging rule).
             t_e = f * op.k_brake + t_r;
             if sp.regen_speed && soc < soc_max {
                 p_e = fmax(fmin(fmin(op.p_gen_max, -f * sp.k_regen), p_cap), 0.0);
