@@ -53,6 +53,26 @@ fn gpu() -> Option<GpuEvaluator> {
     }
 }
 
+/// `--backend auto` opens adapters with `software_ok = false`: a software rasteriser is
+/// passed over with a message saying so, a hardware adapter is taken.
+#[test]
+fn auto_passes_over_software_adapters() {
+    let Some(any) = gpu() else { return };
+    let hardware = GpuEvaluator::open(false);
+    if any.is_software() {
+        // The best adapter is software, so there is no hardware one.
+        match hardware {
+            Err(raps::eval::EvalError::NoAdapter(m)) => {
+                assert!(m.contains("only the software adapter"), "{m}")
+            }
+            Err(e) => panic!("expected NoAdapter, got {e}"),
+            Ok(g) => panic!("opened {} with software_ok = false", g.describe()),
+        }
+    } else {
+        assert!(!hardware.unwrap().is_software());
+    }
+}
+
 fn case(name: &str) -> Case {
     Case::new(
         Params::defaults(),

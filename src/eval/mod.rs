@@ -20,7 +20,8 @@ use std::fmt;
 /// Which evaluator to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
 pub enum Backend {
-    /// A GPU adapter when there is one, else the CPU.
+    /// A hardware GPU adapter when there is one, else the CPU (a software Vulkan driver such
+    /// as lavapipe is used only by `gpu`, or when RAPS_REQUIRE_GPU=1 or RAPS_GPU_ADAPTER is set).
     #[default]
     Auto,
     /// The GPU (an error when no adapter is found).
@@ -101,14 +102,17 @@ pub fn check_designs(case: &Case, designs: &[Design]) -> Result<(), EvalError> {
 }
 
 /// Makes the evaluator for `backend`. `Auto` prints which one it picked (to stderr) and
-/// falls back to the CPU with a one-line notice; with `RAPS_REQUIRE_GPU=1`, "no adapter"
-/// is an error for `Auto` too.
+/// falls back to the CPU with a one-line notice. `Auto` passes over software rasterisers
+/// such as Mesa lavapipe (the CPU backend is several times faster than them) unless
+/// `RAPS_REQUIRE_GPU=1` or `RAPS_GPU_ADAPTER` asks for a GPU path; with
+/// `RAPS_REQUIRE_GPU=1`, "no adapter" is an error for `Auto` too.
 pub fn make(backend: Backend, threads: Option<usize>) -> Result<Box<dyn Evaluator>, EvalError> {
     let require = std::env::var("RAPS_REQUIRE_GPU").is_ok_and(|v| v == "1");
+    let named = std::env::var_os("RAPS_GPU_ADAPTER").is_some();
     match backend {
         Backend::Cpu => Ok(Box::new(cpu::CpuEvaluator::new(threads))),
         Backend::Gpu => Ok(Box::new(gpu::GpuEvaluator::new()?)),
-        Backend::Auto => match gpu::GpuEvaluator::new() {
+        Backend::Auto => match gpu::GpuEvaluator::open(require || named) {
             Ok(g) => {
                 eprintln!("backend: gpu ({})", g.describe());
                 Ok(Box::new(g))

@@ -108,8 +108,10 @@ fn scope_error(e: wgpu::Error) -> EvalError {
 
 impl Context {
     /// Picks an adapter (discrete > integrated > virtual > other > CPU; `RAPS_GPU_ADAPTER`
-    /// restricts to names containing that text) and builds the device and pipeline.
-    pub fn new() -> Result<Context, EvalError> {
+    /// restricts to names containing that text) and builds the device and pipeline. With
+    /// `software_ok` false, software rasterisers (device type CPU, e.g. Mesa lavapipe) are
+    /// passed over: they are slower than the CPU backend.
+    pub fn new(software_ok: bool) -> Result<Context, EvalError> {
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let mut adapters: Vec<wgpu::Adapter> =
@@ -126,6 +128,22 @@ impl Context {
             adapters.retain(|a| a.get_info().name.to_lowercase().contains(&want));
         }
         adapters.sort_by_key(|a| type_rank(a.get_info().device_type));
+        let software: Vec<String> = adapters
+            .iter()
+            .map(|a| a.get_info())
+            .filter(|i| i.device_type == wgpu::DeviceType::Cpu)
+            .map(|i| i.name)
+            .collect();
+        if !software_ok {
+            adapters.retain(|a| a.get_info().device_type != wgpu::DeviceType::Cpu);
+            if adapters.is_empty() && !software.is_empty() {
+                return Err(EvalError::NoAdapter(format!(
+                    " (only the software adapter {}, slower than the CPU backend; \
+                     `--backend gpu` uses it)",
+                    software.join(", ")
+                )));
+            }
+        }
         let Some(adapter) = adapters.into_iter().next() else {
             return Err(EvalError::NoAdapter(
                 " (no Vulkan adapter with compute shaders; install a GPU driver or Mesa lavapipe)"

@@ -26,6 +26,8 @@ const MAX_FAILURES: u32 = 4;
 /// Evaluates designs with the WGSL kernel.
 pub struct GpuEvaluator {
     ctx: Option<Context>,
+    /// Whether a software rasteriser may be (re)opened.
+    software_ok: bool,
     /// Adapter description, kept when the context is gone.
     described: String,
     max_chunk: usize,
@@ -63,8 +65,15 @@ impl GpuEvaluator {
     /// Opens the best adapter (discrete > integrated > virtual > other > CPU, so Mesa
     /// lavapipe is accepted) and builds the kernel. `NoAdapter` when there is none.
     pub fn new() -> Result<GpuEvaluator, EvalError> {
-        let ctx = catch("opening the GPU", Context::new)?;
+        GpuEvaluator::open(true)
+    }
+
+    /// [`GpuEvaluator::new`], passing over software rasterisers unless `software_ok`
+    /// (`--backend auto` does, since the CPU backend is faster than them).
+    pub fn open(software_ok: bool) -> Result<GpuEvaluator, EvalError> {
+        let ctx = catch("opening the GPU", || Context::new(software_ok))?;
         Ok(GpuEvaluator {
+            software_ok,
             described: describe_info(&ctx.info),
             max_chunk: context::DEFAULT_MAX_CHUNK,
             ctx: Some(ctx),
@@ -75,6 +84,13 @@ impl GpuEvaluator {
             last_chunks: Vec::new(),
             last_fallback: 0,
         })
+    }
+
+    /// Whether the adapter is a software rasteriser (device type CPU, e.g. Mesa lavapipe).
+    pub fn is_software(&self) -> bool {
+        self.ctx
+            .as_ref()
+            .is_some_and(|c| c.info.device_type == wgpu::DeviceType::Cpu)
     }
 
     /// Wall time of the last batch's chunks, from design upload to readback complete,
@@ -145,7 +161,8 @@ impl GpuEvaluator {
     fn recover(&mut self) {
         let lost = self.ctx.as_ref().is_none_or(|c| c.lost().is_some());
         if lost {
-            self.ctx = catch("reopening the GPU", Context::new).ok();
+            let software_ok = self.software_ok;
+            self.ctx = catch("reopening the GPU", || Context::new(software_ok)).ok();
         } else if let Some(c) = self.ctx.as_mut() {
             c.discard_batch();
         }
