@@ -321,3 +321,59 @@ fn cli_reports_errors_without_panicking() {
     );
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+#[test]
+fn implausible_speed_grade_and_duration() {
+    // A speed column in the wrong unit.
+    let (file, err) = cycle_error("time_s,speed_mps\n0,0\n1,2\n2,150\n");
+    assert_eq!(
+        err,
+        format!(
+            "{file}:4: field `speed_mps`: expected a speed ≤ 100 m/s (360 km/h) in this column's unit, found 150"
+        )
+    );
+    // Grade in percent instead of rise over run.
+    let (file, err) = cycle_error("time_s,speed_mps,grade\n0,0,0\n1,2,5\n");
+    assert_eq!(
+        err,
+        format!(
+            "{file}:3: field `grade`: expected a grade in [-1, 1] as rise over run (0.05 is 5 %), found 5"
+        )
+    );
+    // Milliseconds for seconds: refused before anything is resampled.
+    let (file, err) = cycle_error("time_s,speed_mps\n0,0\n1000000000,1\n");
+    assert_eq!(
+        err,
+        format!(
+            "{file}:3: field `time_s`: expected a trace of at most 604800 s (7 days) in seconds, found 1000000000 s after a start at 0 s"
+        )
+    );
+    // A composite that would expand without bound.
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        &dir,
+        "long.toml",
+        "segments = [\n  { cycle = \"udds\", repeat = 1000000000000 },\n]\n",
+    );
+    let f = p.display().to_string();
+    let err = cycle::load(&f).unwrap_err().to_string();
+    assert_eq!(
+        err,
+        format!(
+            "{f}:2: field `repeat`: the day expands past 604800 s (7 days): expected a day no longer than that"
+        )
+    );
+    let p = write(
+        &dir,
+        "idle.toml",
+        "segments = [\n  { idle_s = 99999999999 },\n]\n",
+    );
+    let f = p.display().to_string();
+    let err = cycle::load(&f).unwrap_err().to_string();
+    assert_eq!(
+        err,
+        format!(
+            "{f}:2: field `idle_s`: expected a whole number of seconds in [1, 604800], found 99999999999"
+        )
+    );
+}

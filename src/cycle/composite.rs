@@ -152,18 +152,32 @@ fn expand(
                 })?
             } else {
                 let secs = s.idle_s.unwrap_or(0);
-                if secs < 1 {
+                if secs < 1 || secs > super::MAX_DURATION_S as i64 {
                     return Err(InputError::field(
                         file,
                         line,
                         "idle_s",
-                        format!("expected a whole number of seconds ≥ 1, found {secs}"),
+                        format!(
+                            "expected a whole number of seconds in [1, {}], found {secs}",
+                            super::MAX_DURATION_S
+                        ),
                     ));
                 }
                 DriveCycle::idle(secs as usize)
             };
             notices.extend(piece.notices.iter().cloned());
             append(file, line, out, grade, any_grade, &piece)?;
+            if out.len() > super::MAX_DURATION_S + 1 {
+                return Err(InputError::field(
+                    file,
+                    line,
+                    "repeat",
+                    format!(
+                        "the day expands past {} s (7 days): expected a day no longer than that",
+                        super::MAX_DURATION_S
+                    ),
+                ));
+            }
         }
     }
     Ok(())

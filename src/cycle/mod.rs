@@ -19,6 +19,16 @@ pub use service::ServiceLoad;
 /// Speed threshold (m/s) below which a sample counts as standing still (MODEL.md §1).
 pub const STOP_SPEED_MPS: f64 = 0.01;
 
+/// Longest drive cycle accepted, s (7 days): the model simulates a working day, and the
+/// limit keeps a mistyped time (e.g. milliseconds for seconds) from filling memory.
+pub const MAX_DURATION_S: usize = 7 * 86_400;
+
+/// Fastest speed accepted in a trace, m/s (360 km/h): faster is a unit mistake.
+pub const MAX_SPEED_MPS: f64 = 100.0;
+
+/// Steepest road grade accepted, rise over run (45°): steeper is most likely percent.
+pub const MAX_GRADE: f64 = 1.0;
+
 /// A drive cycle on a uniform time grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DriveCycle {

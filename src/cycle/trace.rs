@@ -9,7 +9,7 @@
 //! grades. Traces not on a 1 s grid are resampled to 1 s by linear interpolation, with a
 //! notice.
 
-use super::DriveCycle;
+use super::{DriveCycle, MAX_DURATION_S, MAX_GRADE, MAX_SPEED_MPS};
 use crate::error::InputError;
 
 const TIME_COLUMNS: &[&str] = &["time_s", "cycSecs"];
@@ -127,11 +127,44 @@ pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputErro
                 format!("expected a speed ≥ 0, found {v}"),
             ));
         }
+        if v * speed_scale > MAX_SPEED_MPS {
+            return Err(InputError::field(
+                file,
+                line,
+                speed_name,
+                format!(
+                    "expected a speed ≤ {MAX_SPEED_MPS} m/s (360 km/h) in this column's unit, found {v}"
+                ),
+            ));
+        }
+        if let Some(&t0) = times.first() {
+            if t - t0 > MAX_DURATION_S as f64 {
+                return Err(InputError::field(
+                    file,
+                    line,
+                    &time_name,
+                    format!(
+                        "expected a trace of at most {MAX_DURATION_S} s (7 days) in seconds, found {t} s after a start at {t0} s"
+                    ),
+                ));
+            }
+        }
         times.push(t);
         speeds.push(v * speed_scale);
         if let Some(gc) = grade_col {
             let name = headers.get(gc).unwrap_or("grade");
-            grades.push(number(gc, name, "rise over run")?);
+            let g = number(gc, name, "rise over run")?;
+            if g.abs() > MAX_GRADE {
+                return Err(InputError::field(
+                    file,
+                    line,
+                    name,
+                    format!(
+                        "expected a grade in [-{MAX_GRADE}, {MAX_GRADE}] as rise over run (0.05 is 5 %), found {g}"
+                    ),
+                ));
+            }
+            grades.push(g);
         }
     }
     if speeds.len() < 2 {
