@@ -183,6 +183,32 @@ fn shard_merge_equals_single_run_and_resume_equals_uninterrupted() {
     assert_eq!(s3.leaders, s1.leaders);
     assert!(!run::manifest_path(&resumed).exists());
 
+    // A partial CSV shorter than its manifest records is refused, not padded.
+    let damaged = dir.path().join("damaged.csv");
+    assert!(sweep_to(&damaged, &g, &cs, Shard::WHOLE, &stop).is_none());
+    let part = run::partial_path(&damaged);
+    let len = std::fs::metadata(&part).unwrap().len();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(&part)
+        .unwrap()
+        .set_len(len - 10)
+        .unwrap();
+    let (fp, range) = (run::fingerprint(&g, &cs), Shard::WHOLE.range(g.total));
+    let err = CsvSink::open(&damaged, &fp, Shard::WHOLE, range, vec![], vec![], 5, false)
+        .err()
+        .expect("a damaged partial must be refused")
+        .to_string();
+    assert!(
+        err.contains("shorter") && err.contains("--restart"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::metadata(&part).unwrap().len(),
+        len - 10,
+        "left as found"
+    );
+
     // A missing shard or a foreign one is refused.
     let err = merge(&refs[..2], &dir.path().join("x.csv"))
         .unwrap_err()

@@ -310,6 +310,19 @@ impl CsvSink {
                 .write(true)
                 .open(&part)
                 .with_context(|| format!("opening {}", part.display()))?;
+            let len = f
+                .metadata()
+                .with_context(|| format!("reading {}", part.display()))?
+                .len();
+            if len < m.bytes {
+                bail!(
+                    "{} is shorter ({len} bytes) than its manifest {} records ({} bytes): it was damaged or replaced; pass --restart to start the sweep again",
+                    part.display(),
+                    man.display(),
+                    m.bytes
+                );
+            }
+            // Rows written after the last checkpoint (an interrupted chunk) are dropped.
             f.set_len(m.bytes)
                 .with_context(|| format!("truncating {}", part.display()))?;
             let mut file = BufWriter::new(f);
