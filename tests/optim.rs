@@ -397,3 +397,152 @@ fn nan_costs_are_worst() {
     let (a, ..) = run_sa(&s, &SaConfig::default().with_max_iterations(10), f);
     assert!(a.best_cost.is_finite() && !a.best.banks.is_multiple_of(2));
 }
+
+mod together {
+    use raps::cycle::{self, ServiceLoad};
+    use raps::design::{BankBounds, Design};
+    use raps::eval::cpu::CpuEvaluator;
+    use raps::eval::{EvalError, Evaluator};
+    use raps::optim::together::{Job, SharedProblem, run_together};
+    use raps::optim::{Counted, Outcome, RapsProblem, Space, ga, sa};
+    use raps::params::Params;
+    use raps::sim::{Case, DayTotals};
+
+    fn case() -> Case {
+        Case::new(
+            Params::defaults(),
+            cycle::load("nycc").unwrap(),
+            ServiceLoad::default_reefer(),
+        )
+        .unwrap()
+    }
+
+    fn space(case: &Case, bank: usize) -> Space {
+        Space {
+            banks: vec![(
+                bank,
+                BankBounds::new(&case.params.banks, bank, case.peak_service_w, 8),
+            )],
+        }
+    }
+
+    fn jobs<'a>(
+        spaces: &'a [Space],
+        ga_cfg: &'a ga::GaConfig,
+        sa_cfg: &'a sa::SaConfig,
+    ) -> Vec<Job<'a, Outcome>> {
+        let mut jobs: Vec<Job<Outcome>> = Vec::new();
+        for s in spaces {
+            jobs.push(Box::new(move |p: &mut SharedProblem| ga::run(s, ga_cfg, p)));
+            jobs.push(Box::new(move |p: &mut SharedProblem| sa::run(s, sa_cfg, p)));
+        }
+        jobs
+    }
+
+    #[test]
+    fn runs_together_equal_runs_alone_in_fewer_calls() {
+        let case = case();
+        let spaces = [space(&case, 2), space(&case, 5)];
+        let ga_cfg = ga::GaConfig::default()
+            .with_population(24)
+            .with_max_generations(12)
+            .with_seed(3);
+        let sa_cfg = sa::SaConfig::default()
+            .with_chains(16)
+            .with_max_iterations(30)
+            .with_seed(4);
+        let mut ev = CpuEvaluator::new(Some(2));
+        let mut alone = Vec::new();
+        let mut calls_alone = Vec::new();
+        for s in &spaces {
+            let mut p = Counted::new(RapsProblem {
+                case: &case,
+                evaluator: &mut ev,
+            });
+            alone.push(ga::run(s, &ga_cfg, &mut p).unwrap());
+            calls_alone.push(p.calls);
+            let mut p = Counted::new(RapsProblem {
+                case: &case,
+                evaluator: &mut ev,
+            });
+            alone.push(sa::run(s, &sa_cfg, &mut p).unwrap());
+            calls_alone.push(p.calls);
+        }
+        let (together, rounds) = run_together(&case, &mut ev, jobs(&spaces, &ga_cfg, &sa_cfg));
+        let together: Vec<Outcome> = together.into_iter().map(|r| r.unwrap()).collect();
+        assert_eq!(together, alone);
+        assert_eq!(rounds.calls, *calls_alone.iter().max().unwrap());
+        assert_eq!(
+            rounds.designs,
+            alone.iter().map(|o| o.evaluations).sum::<u64>()
+        );
+    }
+
+    /// Fails every call after the first `ok` ones.
+    struct Failing {
+        inner: CpuEvaluator,
+        ok: u32,
+    }
+
+    impl Evaluator for Failing {
+        fn describe(&self) -> String {
+            "failing".into()
+        }
+        fn kind(&self) -> &'static str {
+            "cpu"
+        }
+        fn days(&mut self, case: &Case, designs: &[Design]) -> Result<Vec<DayTotals>, EvalError> {
+            if self.ok == 0 {
+                return Err(EvalError::DeviceLost("test".into()));
+            }
+            self.ok -= 1;
+            self.inner.days(case, designs)
+        }
+    }
+
+    #[test]
+    fn an_evaluator_error_reaches_every_waiting_run() {
+        let case = case();
+        let spaces = [space(&case, 0), space(&case, 3)];
+        let ga_cfg = ga::GaConfig::default()
+            .with_population(8)
+            .with_max_generations(5);
+        let sa_cfg = sa::SaConfig::default()
+            .with_chains(8)
+            .with_max_iterations(5);
+        let mut ev = Failing {
+            inner: CpuEvaluator::new(Some(1)),
+            ok: 2,
+        };
+        let (res, rounds) = run_together(&case, &mut ev, jobs(&spaces, &ga_cfg, &sa_cfg));
+        assert_eq!(rounds.calls, 3);
+        assert_eq!(res.len(), 4);
+        for r in res {
+            let e = r.unwrap_err().to_string();
+            assert!(e.contains("device lost"), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_panicking_run_is_re_raised_not_a_deadlock() {
+        let case = case();
+        let spaces = [space(&case, 1)];
+        let ga_cfg = ga::GaConfig::default()
+            .with_population(8)
+            .with_max_generations(5);
+        let sa_cfg = sa::SaConfig::default()
+            .with_chains(8)
+            .with_max_iterations(5);
+        let mut ev = CpuEvaluator::new(Some(1));
+        let mut js = jobs(&spaces, &ga_cfg, &sa_cfg);
+        js.push(Box::new(|p: &mut SharedProblem| {
+            use raps::optim::Problem;
+            let _ = p.cost(&[]);
+            panic!("job failed on purpose")
+        }));
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            run_together(&case, &mut ev, js)
+        }));
+        assert!(r.is_err());
+    }
+}

@@ -10,6 +10,7 @@
 
 pub mod ga;
 pub mod sa;
+pub mod together;
 
 use crate::design::{BankBounds, Design};
 use crate::eval::{EvalError, Evaluator};

@@ -9,7 +9,8 @@ pub mod thesis;
 
 use crate::design::{BankBounds, Design};
 use crate::eval::Evaluator;
-use crate::optim::{Counted, Outcome, RapsProblem, Space, ga, sa};
+use crate::optim::together::{self, Job, SharedProblem};
+use crate::optim::{Outcome, Space, ga, sa};
 use crate::params::Params;
 use crate::sim::{self, Case, Evaluation};
 use crate::sweep::run::{Sink, SweepConfig};
@@ -64,6 +65,8 @@ pub struct OptResult {
     pub best: Evaluation,
     /// `(J − J_grid)/J_grid` against the exhaustive optimum of the same bank(s).
     pub gap: f64,
+    /// Wall time of the day's optimiser runs, s (they run together, see
+    /// [`crate::optim::together`]).
     pub seconds: f64,
 }
 
@@ -287,33 +290,47 @@ pub fn run(
         let space = Space {
             banks: banks.iter().map(|b| (b.bank, b.bounds)).collect(),
         };
+        // All 2 × (banks + 1) runs go together: one evaluator call per round.
+        let subs: Vec<Space> = banks
+            .iter()
+            .map(|b| space.only(b.bank).expect("bank in space"))
+            .collect();
+        let mut jobs: Vec<Job<Outcome>> = Vec::new();
+        for sub in subs.iter().chain(std::iter::once(&space)) {
+            let (ga_cfg, sa_cfg) = (&cfg.ga, &cfg.sa);
+            jobs.push(Box::new(move |p: &mut SharedProblem| {
+                ga::run(sub, ga_cfg, p)
+            }));
+            jobs.push(Box::new(move |p: &mut SharedProblem| {
+                sa::run(sub, sa_cfg, p)
+            }));
+        }
+        let t = Instant::now();
+        let (outcomes, rounds) = together::run_together(&case, evaluator, jobs);
+        let seconds = t.elapsed().as_secs_f64();
+        progress(&format!(
+            "{}: GA and SA on {} banks and over all banks: {} runs together, {} designs in {} evaluator calls, {:.1} s",
+            case.cycle.name,
+            banks.len(),
+            2 * (banks.len() + 1),
+            rounds.designs,
+            rounds.calls,
+            seconds
+        ));
+        let mut outcomes = outcomes.into_iter();
+        let mut next = |j_grid: f64| -> Result<OptResult> {
+            let o = outcomes.next().expect("one outcome per job")?;
+            Ok(opt_result(&case, o, j_grid, seconds))
+        };
         let mut ga_res = Vec::new();
         let mut sa_res = Vec::new();
         for b in &banks {
-            let sub = space.only(b.bank).expect("bank in space");
-            progress(&format!(
-                "{}: GA and SA on {}",
-                case.cycle.name, cat.bank[b.bank].name
-            ));
-            ga_res.push(optimise(
-                &case,
-                evaluator,
-                &sub,
-                Method::Ga(&cfg.ga),
-                b.best.costs.objective,
-            )?);
-            sa_res.push(optimise(
-                &case,
-                evaluator,
-                &sub,
-                Method::Sa(&cfg.sa),
-                b.best.costs.objective,
-            )?);
+            ga_res.push(next(b.best.costs.objective)?);
+            sa_res.push(next(b.best.costs.objective)?);
         }
-        progress(&format!("{}: GA and SA over all banks", case.cycle.name));
         let j_best = banks[best_bank].best.costs.objective;
-        let ga_all = optimise(&case, evaluator, &space, Method::Ga(&cfg.ga), j_best)?;
-        let sa_all = optimise(&case, evaluator, &space, Method::Sa(&cfg.sa), j_best)?;
+        let ga_all = next(j_best)?;
+        let sa_all = next(j_best)?;
 
         let load_w: Vec<f64> = case
             .steps
@@ -350,32 +367,16 @@ pub fn run(
     })
 }
 
-enum Method<'a> {
-    Ga(&'a ga::GaConfig),
-    Sa(&'a sa::SaConfig),
-}
-
-fn optimise(
-    case: &Case,
-    evaluator: &mut dyn Evaluator,
-    space: &Space,
-    m: Method,
-    j_grid: f64,
-) -> Result<OptResult> {
-    let t = Instant::now();
-    let mut problem = Counted::new(RapsProblem { case, evaluator });
-    let outcome = match m {
-        Method::Ga(c) => ga::run(space, c, &mut problem)?,
-        Method::Sa(c) => sa::run(space, c, &mut problem)?,
-    };
-    debug_assert_eq!(problem.evaluations, outcome.evaluations);
+/// An optimiser's outcome with its best design re-evaluated on the reference and its gap
+/// to the grid optimum `j_grid`.
+fn opt_result(case: &Case, outcome: Outcome, j_grid: f64, seconds: f64) -> OptResult {
     let best = sim::evaluate(case, &outcome.best);
-    Ok(OptResult {
+    OptResult {
         gap: (best.costs.objective - j_grid) / j_grid,
         outcome,
         best,
-        seconds: t.elapsed().as_secs_f64(),
-    })
+        seconds,
+    }
 }
 
 /// Every per-bank optimiser gap of a study: `(cycle, bank name, method, gap)`.
