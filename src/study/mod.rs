@@ -305,17 +305,18 @@ pub fn run(
                 sa::run(sub, sa_cfg, p)
             }));
         }
+        progress(&format!(
+            "{}: GA and SA on {} banks and over all banks ({} runs together)",
+            case.cycle.name,
+            banks.len(),
+            jobs.len()
+        ));
         let t = Instant::now();
         let (outcomes, rounds) = together::run_together(&case, evaluator, jobs);
         let seconds = t.elapsed().as_secs_f64();
         progress(&format!(
-            "{}: GA and SA on {} banks and over all banks: {} runs together, {} designs in {} evaluator calls, {:.1} s",
-            case.cycle.name,
-            banks.len(),
-            2 * (banks.len() + 1),
-            rounds.designs,
-            rounds.calls,
-            seconds
+            "{}: optimisers done: {} designs in {} evaluator calls, {:.1} s",
+            case.cycle.name, rounds.designs, rounds.calls, seconds
         ));
         let mut outcomes = outcomes.into_iter();
         let mut next = |j_grid: f64| -> Result<OptResult> {
