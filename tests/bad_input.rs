@@ -329,7 +329,14 @@ fn implausible_speed_grade_and_duration() {
     assert_eq!(
         err,
         format!(
-            "{file}:4: field `speed_mps`: expected a speed ≤ 100 m/s (360 km/h) in this column's unit, found 150"
+            "{file}:4: field `speed_mps`: expected a speed ≤ 100 m/s (360 km/h), found 150 (= 150.0 m/s)"
+        )
+    );
+    let (file, err) = cycle_error("time_s,speed_mph\n0,0\n1,250\n");
+    assert_eq!(
+        err,
+        format!(
+            "{file}:3: field `speed_mph`: expected a speed ≤ 100 m/s (360 km/h), found 250 (= 111.8 m/s)"
         )
     );
     // Grade in percent instead of rise over run.

@@ -133,7 +133,8 @@ pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputErro
                 line,
                 speed_name,
                 format!(
-                    "expected a speed ≤ {MAX_SPEED_MPS} m/s (360 km/h) in this column's unit, found {v}"
+                    "expected a speed ≤ {MAX_SPEED_MPS} m/s (360 km/h), found {v} (= {:.1} m/s)",
+                    v * speed_scale
                 ),
             ));
         }
