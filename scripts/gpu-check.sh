@@ -20,3 +20,5 @@ RAPS_REQUIRE_GPU=1 $raps bench --backend auto --cycle general --cpu-designs 8192
 echo "== one million designs over general: GPU sweep vs CPU sweep of the same grid"
 time RAPS_REQUIRE_GPU=1 $raps sweep --backend gpu --cycle general --soc-step 0.005 --banks-max 20 --top 3 --chunk 262144
 time $raps sweep --backend cpu --cycle general --soc-step 0.005 --banks-max 20 --top 3
+echo "== the full case study on the GPU (target < 10 s)"
+time RAPS_REQUIRE_GPU=1 $raps study --backend gpu --full --out "${OUT:-/tmp}/study-gpu"
