@@ -81,7 +81,7 @@ pub struct BankGrid {
     pub best: Evaluation,
     /// Best J over the thresholds at each bank count `(n, J)` (infeasible counts included as ≥ 1e9).
     pub by_count: Vec<(u32, f64)>,
-    /// Landscape at the best bank count: SOC_low values, SOC_high values, J[j][i].
+    /// Landscape at the best bank count: SOC_low values, SOC_high values, `J[j][i]`.
     pub landscape_low: Vec<f64>,
     pub landscape_high: Vec<f64>,
     pub landscape: Vec<Vec<Option<f64>>>,
