@@ -115,9 +115,14 @@ pub fn run_together<'a, T: Send>(
                     .iter()
                     .flat_map(|(d, _)| d.iter().copied())
                     .collect();
-                rounds.calls += 1;
-                rounds.designs += all.len() as u64;
-                match problem.cost(&all) {
+                let costs = if all.is_empty() {
+                    Ok(Vec::new())
+                } else {
+                    rounds.calls += 1;
+                    rounds.designs += all.len() as u64;
+                    problem.cost(&all)
+                };
+                match costs {
                     Ok(costs) => {
                         let mut at = 0;
                         for (d, reply) in waiting.drain(..) {
