@@ -403,7 +403,7 @@ mod together {
     use raps::design::{BankBounds, Design};
     use raps::eval::cpu::CpuEvaluator;
     use raps::eval::{EvalError, Evaluator};
-    use raps::optim::together::{Job, SharedProblem, run_together};
+    use raps::optim::together::{Job, SharedProblem, ga_and_sa, run_together};
     use raps::optim::{Counted, Outcome, RapsProblem, Space, ga, sa};
     use raps::params::Params;
     use raps::sim::{Case, DayTotals};
@@ -431,12 +431,7 @@ mod together {
         ga_cfg: &'a ga::GaConfig,
         sa_cfg: &'a sa::SaConfig,
     ) -> Vec<Job<'a, Outcome>> {
-        let mut jobs: Vec<Job<Outcome>> = Vec::new();
-        for s in spaces {
-            jobs.push(Box::new(move |p: &mut SharedProblem| ga::run(s, ga_cfg, p)));
-            jobs.push(Box::new(move |p: &mut SharedProblem| sa::run(s, sa_cfg, p)));
-        }
-        jobs
+        ga_and_sa(spaces, ga_cfg, sa_cfg)
     }
 
     #[test]

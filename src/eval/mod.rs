@@ -31,7 +31,7 @@ pub enum Backend {
 }
 
 /// An evaluation failure (never a property of a design: infeasible designs are data).
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, Clone, thiserror::Error)]
 pub enum EvalError {
     #[error("no GPU adapter found{0}")]
     NoAdapter(String),

@@ -14,7 +14,7 @@
 //! the reference whatever the grouping, and the GPU runs one invocation per design), so
 //! seeded runs give the same outcomes as run one by one.
 
-use super::{Problem, RapsProblem};
+use super::{Outcome, Problem, RapsProblem, Space, ga, sa};
 use crate::design::Design;
 use crate::eval::{EvalError, Evaluator};
 use crate::sim::Case;
@@ -22,6 +22,20 @@ use std::sync::mpsc::{Sender, channel};
 
 /// One optimiser run: given a problem, returns its result.
 pub type Job<'a, T> = Box<dyn FnOnce(&mut SharedProblem) -> Result<T, EvalError> + Send + 'a>;
+
+/// A GA and an SA job for each space, in that order: `[GA₀, SA₀, GA₁, SA₁, …]`.
+pub fn ga_and_sa<'a>(
+    spaces: impl IntoIterator<Item = &'a Space>,
+    ga_cfg: &'a ga::GaConfig,
+    sa_cfg: &'a sa::SaConfig,
+) -> Vec<Job<'a, Outcome>> {
+    let mut jobs: Vec<Job<'a, Outcome>> = Vec::new();
+    for s in spaces {
+        jobs.push(Box::new(move |p: &mut SharedProblem| ga::run(s, ga_cfg, p)));
+        jobs.push(Box::new(move |p: &mut SharedProblem| sa::run(s, sa_cfg, p)));
+    }
+    jobs
+}
 
 /// Statistics of [`run_together`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -75,7 +89,7 @@ impl Drop for DoneOnDrop {
 
 /// Runs `jobs` concurrently on `case`, one evaluator call per round (see the module
 /// documentation). Results come back in the order of `jobs`. An evaluator error is given
-/// to every run waiting in that round (the first gets the original error).
+/// to every run waiting in that round.
 ///
 /// # Panics
 /// Re-raises a panic of any job.
@@ -131,11 +145,8 @@ pub fn run_together<'a, T: Send>(
                         }
                     }
                     Err(e) => {
-                        let text = e.to_string();
-                        let mut first = Some(e);
                         for (_, reply) in waiting.drain(..) {
-                            let err = first.take().unwrap_or_else(|| EvalError::Gpu(text.clone()));
-                            let _ = reply.send(Err(err));
+                            let _ = reply.send(Err(e.clone()));
                         }
                     }
                 }

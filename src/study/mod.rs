@@ -9,7 +9,7 @@ pub mod thesis;
 
 use crate::design::{BankBounds, Design};
 use crate::eval::Evaluator;
-use crate::optim::together::{self, Job, SharedProblem};
+use crate::optim::together;
 use crate::optim::{Outcome, Space, ga, sa};
 use crate::params::Params;
 use crate::sim::{self, Case, Evaluation};
@@ -295,16 +295,8 @@ pub fn run(
             .iter()
             .map(|b| space.only(b.bank).expect("bank in space"))
             .collect();
-        let mut jobs: Vec<Job<Outcome>> = Vec::new();
-        for sub in subs.iter().chain(std::iter::once(&space)) {
-            let (ga_cfg, sa_cfg) = (&cfg.ga, &cfg.sa);
-            jobs.push(Box::new(move |p: &mut SharedProblem| {
-                ga::run(sub, ga_cfg, p)
-            }));
-            jobs.push(Box::new(move |p: &mut SharedProblem| {
-                sa::run(sub, sa_cfg, p)
-            }));
-        }
+        let jobs =
+            together::ga_and_sa(subs.iter().chain(std::iter::once(&space)), &cfg.ga, &cfg.sa);
         progress(&format!(
             "{}: GA and SA on {} banks and over all banks ({} runs together)",
             case.cycle.name,
