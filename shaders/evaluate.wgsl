@@ -1,47 +1,59 @@
-// RAPS day loop, float32: one invocation per design, looping over one segment of the steps.
+// RAPS day loop: one invocation per (case, design) pair, looping over one segment of its
+// case's steps (the whole day on hardware adapters).
 //
-// The source handed to wgpu is assembled by `eval::gpu::kernel::shader_source`:
-// 1. a prelude generated from src/eval/gpu/layout.rs: every struct that crosses to the GPU
-//    (`gpu_structs!`: OperatingPointGpu, StepGpu, CaseGpu, BankGpu, DesignGpu, DispatchGpu,
-//    DayTotalsGpu, LedgerSumsGpu, DesignStateGpu — each the twin of the Rust struct of the
-//    same name) and the shared constants (`shared_consts!`: WORKGROUP_SIZE, STEP_*, MODE_*,
-//    REGEN_*, FLAG_*);
+// The source handed to wgpu is assembled by `eval::gpu::kernel::shader_source(precision)`:
+// 1. a prelude generated from src/eval/gpu/layout.rs: the float type `alias real = f32`
+//    (or f64), the switch `COMPENSATED`, every struct that crosses to the GPU
+//    (`gpu_structs!`: Pair, OperatingPointGpu, StepGpu, CaseGpu, BankGpu, DesignGpu,
+//    DispatchGpu, DayTotalsGpu, LedgerSumsGpu, DesignStateGpu — each the twin of the Rust
+//    struct of the same name in layout::single or layout::double) and the shared
+//    constants (`shared_consts!`: WORKGROUP_SIZE, STEP_*, MODE_*, REGEN_*, FLAG_*);
 // 2. this file: bindings, the step and the entry point;
 // 3. shaders/support.wgsl: compensated arithmetic, tables, operating points, components.
-// Neither .wgsl file declares those structs or constants itself.
+// Neither .wgsl file declares those structs or constants itself; one text serves both
+// precisions.
 //
 // `step` below is the twin of `sim::raps::step` (src/sim/raps.rs) and the loop state
-// `DesignStateGpu` the twin of `sim::raps::DesignState`: same order, same names; change
-// both together. The design-independent step table (`sim::steps::build`) is computed on the
-// host in float64 and read here as float32.
+// `DesignStateGpu` (+ `LedgerSumsGpu`) the twin of `sim::raps::DesignState`: same order,
+// same names; change both together. The design-independent step tables (`sim::steps::build`)
+// are computed on the host in float64 and concatenated, one range per case.
 //
-// Precision: the state of charge is carried as a double-float pair (hi + lo) and compared
-// with the thresholds as such; every day sum is a compensated (Neumaier) sum, formed in
-// float64 on the host.
+// Precision: in float32 (`COMPENSATED`), the state of charge is carried as a double-float
+// pair (hi + lo) and compared with the thresholds as such, and every day sum is a
+// compensated (Neumaier) sum, formed in float64 on the host. In float64 the same functions
+// add and compare plain float64 values (lo stays 0), as the reference does.
 //
 // The energy ledger (docs/model.md §16) is compiled in only when the pipeline sets the
 // override LEDGER = true (the CPU's `step::<true, _>`); with LEDGER = false the ledger sums
-// stay zero and cost nothing.
+// are neither kept nor written.
 
 override LEDGER: bool = false;
 
-@group(0) @binding(0) var<storage, read> case_c: CaseGpu;
+@group(0) @binding(0) var<storage, read> cases: array<CaseGpu>;
 @group(0) @binding(1) var<storage, read> banks: array<BankGpu>;
 @group(0) @binding(2) var<storage, read> steps: array<StepGpu>;
-@group(0) @binding(3) var<storage, read> ocv_y: array<f32>;
+@group(0) @binding(3) var<storage, read> ocv_y: array<real>;
 @group(1) @binding(0) var<uniform> batch: DispatchGpu;
 @group(1) @binding(1) var<storage, read> designs: array<DesignGpu>;
 @group(1) @binding(2) var<storage, read_write> states: array<DesignStateGpu>;
+@group(1) @binding(3) var<storage, read_write> ledgers: array<LedgerSumsGpu>;
+
+// Set once per invocation: `batch.one` (see `nsum`), the pair's case index (for the
+// kickdown tables) and its bank's OCV grid (read once, not per step).
+var<private> ONE: real;
+var<private> CI: u32;
+var<private> BANK: BankGpu;
 
 // sim::raps::StepConsts: design-independent constants, read once per invocation.
 struct StepConsts {
-    t_r: f32,
-    dt: f32,
-    soc_max: vec2<f32>,
-    eta_pe: f32,
-    inv_eta_pe: f32,
-    eta_c: f32,
-    eff_min: f32,
+    t_r: real,
+    dt: real,
+    soc_max: Pair,
+    eta_pe: real,
+    inv_eta_pe: real,
+    eta_c: real,
+    eff_min: real,
+    willans_e: real,
     regen_surplus: bool,
     idle: OperatingPointGpu,
 }
@@ -49,120 +61,108 @@ struct StepConsts {
 // StepConsts::of
 fn step_consts() -> StepConsts {
     var c: StepConsts;
-    c.t_r = case_c.t_r;
-    c.dt = case_c.dt_s;
-    c.soc_max = case_c.soc_max;
-    c.eta_pe = case_c.eta_pe;
-    c.inv_eta_pe = case_c.inv_eta_pe;
-    c.eta_c = case_c.eta_c;
-    c.eff_min = case_c.eff_min;
-    c.regen_surplus = case_c.regen_rule == REGEN_SURPLUS;
-    c.idle = case_c.idle;
+    c.t_r = cases[CI].t_r;
+    c.dt = cases[CI].dt_s;
+    c.soc_max = cases[CI].soc_max;
+    c.eta_pe = cases[CI].eta_pe;
+    c.inv_eta_pe = cases[CI].inv_eta_pe;
+    c.eta_c = cases[CI].eta_c;
+    c.eff_min = cases[CI].eff_min;
+    c.willans_e = cases[CI].willans_e;
+    c.regen_surplus = cases[CI].regen_rule == REGEN_SURPLUS;
+    c.idle = cases[CI].idle;
     return c;
 }
 
 // DesignState::start
 fn design_state_start() -> DesignStateGpu {
     var st: DesignStateGpu;
-    st.soc = case_c.soc_initial;
+    st.soc = cases[CI].soc_initial;
     st.tot.soc_min = st.soc;
-    return st;
-}
-
-// The state a previous segment left; the ledger sums only when they are kept.
-fn load_state(idx: u32) -> DesignStateGpu {
-    var st: DesignStateGpu;
-    st.soc = states[idx].soc;
-    st.tot = states[idx].tot;
-    st.latched = states[idx].latched;
-    st.engine_on_steps = states[idx].engine_on_steps;
-    st.steps_run = states[idx].steps_run;
-    if LEDGER {
-        st.ledger = states[idx].ledger;
-    }
     return st;
 }
 
 // ---- energy ledger (sim::ledger::LedgerSums) --------------------------------------------
 
 // LedgerSums::engine
-fn ledger_engine(st: ptr<function, DesignStateGpu>, w: f32, t_e: f32, t_free: f32, t_loss: f32, fuelled: bool) {
-    (*st).ledger.omega_rad = nsum((*st).ledger.omega_rad, w);
+fn ledger_engine(l: ptr<function, LedgerSumsGpu>, w: real, t_e: real, t_free: real, t_loss: real, fuelled: bool) {
+    (*l).omega_rad = nsum((*l).omega_rad, w);
     if fuelled {
-        (*st).ledger.brake_work_j = nsum((*st).ledger.brake_work_j, w * t_e);
-        (*st).ledger.friction_j = nsum((*st).ledger.friction_j, w * t_loss);
+        (*l).brake_work_j = nsum((*l).brake_work_j, w * t_e);
+        (*l).friction_j = nsum((*l).friction_j, w * t_loss);
     }
     let t_balance = t_e + t_free;
     if t_balance < 0.0 {
-        (*st).ledger.dissipated_j = nsum((*st).ledger.dissipated_j, -(w * t_balance));
+        (*l).dissipated_j = nsum((*l).dissipated_j, -(w * t_balance));
     }
     if t_free > 0.0 {
-        (*st).ledger.free_shaft_j = nsum((*st).ledger.free_shaft_j, w * (max(t_balance, 0.0) - max(t_e, 0.0)));
+        (*l).free_shaft_j = nsum((*l).free_shaft_j, w * (max(t_balance, 0.0) - max(t_e, 0.0)));
     }
 }
 
 // LedgerSums::wheels
-fn ledger_wheels(st: ptr<function, DesignStateGpu>, e: f32) {
+fn ledger_wheels(l: ptr<function, LedgerSumsGpu>, e: real) {
     if e >= 0.0 {
-        (*st).ledger.wheel_traction_j = nsum((*st).ledger.wheel_traction_j, e);
+        (*l).wheel_traction_j = nsum((*l).wheel_traction_j, e);
     } else {
-        (*st).ledger.wheel_braking_j = nsum((*st).ledger.wheel_braking_j, -e);
+        (*l).wheel_braking_j = nsum((*l).wheel_braking_j, -e);
     }
 }
 
 // LedgerSums::generator
-fn ledger_generator(st: ptr<function, DesignStateGpu>, op: OperatingPointGpu, p_e: f32, dt: f32) {
-    (*st).ledger.gen_shaft_j = nsum((*st).ledger.gen_shaft_j, op.omega_e * dt * (p_e * op.nm_per_w));
-    (*st).ledger.gen_input_j = nsum((*st).ledger.gen_input_j, p_e * op.inv_eta_gen * dt);
-    (*st).ledger.gen_loss_j = nsum((*st).ledger.gen_loss_j, p_e * (op.inv_eta_gen - 1.0) * dt);
+fn ledger_generator(l: ptr<function, LedgerSumsGpu>, op: OperatingPointGpu, p_e: real, dt: real) {
+    (*l).gen_shaft_j = nsum((*l).gen_shaft_j, op.omega_e * dt * (p_e * op.nm_per_w));
+    (*l).gen_input_j = nsum((*l).gen_input_j, p_e * op.inv_eta_gen * dt);
+    (*l).gen_loss_j = nsum((*l).gen_loss_j, p_e * (op.inv_eta_gen - 1.0) * dt);
 }
 
-// LedgerSums::battery (soc before, unclamped and after as double-floats).
-fn ledger_battery(st: ptr<function, DesignStateGpu>, p_b: f32, i: f32, no_root: bool, v_oc: f32, r: f32,
-                  eta_c: f32, dt: f32, soc: vec2<f32>, soc_raw: vec2<f32>, soc_next: vec2<f32>) {
+// LedgerSums::battery (soc before, unclamped and after as pairs).
+fn ledger_battery(l: ptr<function, LedgerSumsGpu>, p_b: real, i: real, no_root: bool, v_oc: real, r: real,
+                  eta_c: real, dt: real, soc: Pair, soc_raw: Pair, soc_next: Pair) {
     // At the maximum-power current I = −V/(2R) the terminal power is V·I/2.
     var p_t = p_b;
     if no_root {
         p_t = 0.5 * v_oc * i;
     }
     if p_t > 0.0 {
-        (*st).ledger.battery_charge_j = nsum((*st).ledger.battery_charge_j, p_t * dt);
+        (*l).battery_charge_j = nsum((*l).battery_charge_j, p_t * dt);
     } else {
-        (*st).ledger.battery_discharge_j = nsum((*st).ledger.battery_discharge_j, -(p_t * dt));
+        (*l).battery_discharge_j = nsum((*l).battery_discharge_j, -(p_t * dt));
     }
     if no_root {
-        (*st).ledger.undelivered_j = nsum((*st).ledger.undelivered_j, (p_t - p_b) * dt);
+        (*l).undelivered_j = nsum((*l).undelivered_j, (p_t - p_b) * dt);
     }
-    (*st).ledger.resistive_j = nsum((*st).ledger.resistive_j, r * i * i * dt);
+    (*l).resistive_j = nsum((*l).resistive_j, r * i * i * dt);
     if i > 0.0 {
-        (*st).ledger.coulombic_j = nsum((*st).ledger.coulombic_j, (1.0 - eta_c) * v_oc * i * dt);
+        (*l).coulombic_j = nsum((*l).coulombic_j, (1.0 - eta_c) * v_oc * i * dt);
     }
-    (*st).ledger.store_v = nsum((*st).ledger.store_v, v_oc * dd_diff(soc_next, soc));
-    (*st).ledger.clamp_v = nsum((*st).ledger.clamp_v, v_oc * dd_diff(soc_raw, soc_next));
+    (*l).store_v = nsum((*l).store_v, v_oc * dd_diff(soc_next, soc));
+    (*l).clamp_v = nsum((*l).clamp_v, v_oc * dd_diff(soc_raw, soc_next));
 }
 
 // ---- the step (sim::raps::step) ---------------------------------------------------------
 
-fn step(c: StepConsts, d: DesignGpu, sp: StepGpu, st: ptr<function, DesignStateGpu>) {
+fn step(c: StepConsts, d: DesignGpu, sp: StepGpu, st: ptr<function, DesignStateGpu>,
+        led: ptr<function, LedgerSumsGpu>) {
     let r = d.r_ohm;
     let soc_per_as = d.soc_per_as;
     let soc = (*st).soc;
     // §9: controller state at the start of the step.
     let latched = update_latch((*st).latched != 0u, soc, d.soc_low, d.soc_high);
     (*st).latched = select(0u, 1u, latched);
-    let v_oc = ocv(d.bank, soc);
+    let v_oc = ocv(soc);
     let p_aux = sp.p_aux_w;
     // §9: the generator feeds the service load; the pack takes what it accepts.
     let p_cap = (charge_acceptance_w(d, v_oc, soc, c.soc_max) + p_aux) * c.inv_eta_pe;
 
     let moving = (sp.flags & STEP_MOVING) != 0u;
     var op = sp.op;
-    var p_e = 0.0;
+    var p_e: real = 0.0;
     var mode = MODE_OFF;
     var engine_on = true;
-    var t_e = 0.0;
-    var fuel_l = 0.0;
-    var f = 0.0;
+    var t_e: real = 0.0;
+    var fuel_l: real = 0.0;
+    var f: real = 0.0;
     // Regen whose shaft torque stays out of the crankshaft balance (`wheel_only`).
     var free_shaft = false;
     if !moving {
@@ -173,7 +173,7 @@ fn step(c: StepConsts, d: DesignGpu, sp: StepGpu, st: ptr<function, DesignStateG
             // Stopped inside the shutdown delay: idling, the engine-on charge rule (not
             // latched: only an efficient engine below SOC_high charges).
             op = c.idle;
-            let efficient = efficiency_with_loss(c.t_r, op.t_loss) >= c.eff_min;
+            let efficient = efficiency_with_loss(c, c.t_r, op.t_loss) >= c.eff_min;
             if dd_lt(soc, d.soc_high) && efficient {
                 p_e = engine_charge_power(op, c.t_r, p_cap);
             }
@@ -222,7 +222,7 @@ fn step(c: StepConsts, d: DesignGpu, sp: StepGpu, st: ptr<function, DesignStateG
             if t_base > op.t_max {
                 (*st).tot.overload_steps += 1u;
             }
-            let efficient = efficiency_with_loss(t_base, op.t_loss) >= c.eff_min;
+            let efficient = efficiency_with_loss(c, t_base, op.t_loss) >= c.eff_min;
             if latched || (dd_lt(soc, d.soc_high) && efficient) {
                 p_e = engine_charge_power(op, t_base, p_cap);
             }
@@ -268,25 +268,25 @@ fn step(c: StepConsts, d: DesignGpu, sp: StepGpu, st: ptr<function, DesignStateG
     if engine_on {
         (*st).engine_on_steps += 1u;
     }
-    if any(soc_next != soc_raw) {
+    if soc_next.hi != soc_raw.hi || soc_next.lo != soc_raw.lo {
         (*st).tot.clamped_steps += 1u;
     }
     // §16: energy ledger.
     if LEDGER {
         if engine_on {
-            var t_free = 0.0;
+            var t_free: real = 0.0;
             if free_shaft {
                 t_free = p_e * op.nm_per_w;
             }
-            ledger_engine(st, op.omega_e * c.dt, t_e, t_free, op.t_loss, !moving || t_e > 0.0);
+            ledger_engine(led, op.omega_e * c.dt, t_e, t_free, op.t_loss, !moving || t_e > 0.0);
         }
         if moving {
-            ledger_wheels(st, f * sp.v_mean_mps * c.dt);
+            ledger_wheels(led, f * sp.v_mean_mps * c.dt);
         }
         if p_e > 0.0 {
-            ledger_generator(st, op, p_e, c.dt);
+            ledger_generator(led, op, p_e, c.dt);
         }
-        ledger_battery(st, p_b, i, no_root, v_oc, r, c.eta_c, c.dt, soc, soc_raw, soc_next);
+        ledger_battery(led, p_b, i, no_root, v_oc, r, c.eta_c, c.dt, soc, soc_raw, soc_next);
     }
     (*st).soc = soc_next;
     if dd_lt(soc_next, (*st).tot.soc_min) {
@@ -307,18 +307,37 @@ fn simulate_design(
     if idx >= batch.n_designs {
         return;
     }
-    let c = step_consts();
     let d = designs[idx];
-    // The day runs in segments of steps (one dispatch each); the state carries over and the
-    // host reads it back after the last segment.
+    CI = d.case_index;
+    // This segment's steps of the pair's case (relative to its first step).
+    let n = cases[CI].n_steps;
+    let first = batch.step_begin == 0u;
+    let begin = min(batch.step_begin, n);
+    let end = min(batch.step_end, n);
+    if !first && begin >= end {
+        return; // the case's day ended in an earlier segment
+    }
+    ONE = real(batch.one);
+    BANK = banks[cases[CI].bank_offset + d.bank];
+    let c = step_consts();
+    let base = cases[CI].step_offset;
+    // The day may run in segments of steps (one dispatch each); the state carries over and
+    // the host reads it back after the last.
     var st: DesignStateGpu;
-    if batch.step_begin == 0u {
+    var led: LedgerSumsGpu;
+    if first {
         st = design_state_start();
     } else {
-        st = load_state(idx);
+        st = states[idx];
+        if LEDGER {
+            led = ledgers[idx];
+        }
     }
-    for (var k = batch.step_begin; k < batch.step_end; k += 1u) {
-        step(c, d, steps[k], &st);
+    for (var k = begin; k < end; k += 1u) {
+        step(c, d, steps[base + k], &st, &led);
     }
     states[idx] = st;
+    if LEDGER {
+        ledgers[idx] = led;
+    }
 }

@@ -21,6 +21,8 @@ use raps::design::Design;
 use raps::eval::Evaluator;
 use raps::eval::cpu::CpuEvaluator;
 use raps::eval::gpu::GpuEvaluator;
+use raps::eval::gpu::layout::Precision;
+use raps::eval::gpu::timing::PrecisionSetting;
 use raps::sim::{self, Case, DayTotals, Evaluation, Ledger, SOC_FLOOR_ALLOWANCE};
 use raps::vehicle::RegenRule;
 use std::io::Write;
@@ -34,8 +36,13 @@ const LOOSE: f64 = 1e-2;
 /// "Near a constraint boundary": within this (relative, or absolute for SOC).
 const NEAR: f64 = 1e-3;
 
+/// The GPU evaluator with the float32 kernel (the float64 kernel's tests are in
+/// `gpu_f64.rs`).
 fn gpu() -> Option<GpuEvaluator> {
-    crate::common::gpu("GPU test")
+    let mut g = crate::common::gpu("GPU test")?;
+    g.set_precision(PrecisionSetting::Fixed(Precision::F32))
+        .unwrap();
+    Some(g)
 }
 
 /// `--backend auto` opens adapters with `software_ok = false`: a software rasteriser is
@@ -375,8 +382,8 @@ fn gpu_repeated_calls_reuse_context() {
     let a3 = g.days(&a, &da[..150]).unwrap();
     assert_same(&a1, &a2, "second call on the same case");
     assert_same(&a1[..150], &a3, "return to the first case");
-    let fresh_a = GpuEvaluator::new().unwrap().days(&a, &da).unwrap();
-    let fresh_b = GpuEvaluator::new().unwrap().days(&b, &db).unwrap();
+    let fresh_a = gpu().unwrap().days(&a, &da).unwrap();
+    let fresh_b = gpu().unwrap().days(&b, &db).unwrap();
     assert_same(&a1, &fresh_a, "fresh evaluator, first case");
     assert_same(&b1, &fresh_b, "fresh evaluator, second case");
     assert!(g.last_kernel_seconds().is_some());
@@ -391,6 +398,7 @@ fn gpu_chunking_is_invisible() {
     let c = case("nycc");
     let d = random_designs(&c, 1000, 41);
     let whole = g.days(&c, &d).unwrap();
+    assert_eq!(g.last_fallback_designs(), 0, "{:?}", g.take_notices());
     assert_eq!(g.last_chunks(), &[1000]);
     g.set_max_chunk(300);
     let parts = g.days(&c, &d).unwrap();

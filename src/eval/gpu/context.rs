@@ -1,73 +1,75 @@
-//! The wgpu side: adapter and device, the compute pipelines (without and, built on first
-//! use, with the energy ledger: the kernel's override constant `LEDGER`), per-case uploads
-//! (cached by `Case::id`) and reusable per-batch buffers, and one chunk's dispatch and
-//! readback of the designs' final loop states.
+//! The wgpu side, part one: adapter and device (with `SHADER_F64` and the timestamp
+//! features where the adapter has them), the bind-group layouts, the kernel modules and
+//! pipelines of each precision (float32, and float64 where supported; the ledger variants
+//! built on first use), and the batch's case tables on the device (cached by the cases'
+//! ids). Chunk buffers, dispatch and readback are in [`super::dispatch`].
 //!
 //! Errors are caught three ways and returned as [`EvalError`]s: error scopes around every
-//! chunk (out of memory, validation), an uncaptured-error handler (anything else, recorded
-//! instead of wgpu's default panic), and the device-lost callback.
+//! call that creates or submits something (out of memory, validation), an uncaptured-error
+//! handler (anything else, recorded instead of wgpu's default panic), and the device-lost
+//! callback.
 
+use super::dispatch::Slot;
 use super::kernel::{make_pipeline, shader_source};
-use super::layout::{
-    BankGpu, CaseGpu, DesignGpu, DesignStateGpu, DispatchGpu, STEPS_PER_DISPATCH, StepGpu,
-    WORKGROUP_SIZE,
-};
+use super::layout::{Precision, double as d};
+use super::records::CaseTables;
 use crate::eval::EvalError;
 use crate::sim::Case;
+use std::collections::HashMap;
 use std::num::NonZeroU64;
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
 use wgpu::util::DeviceExt;
 
-/// Case uploads kept at once (oldest evicted first).
-const CASE_CACHE: usize = 8;
-/// Default largest chunk of designs per dispatch (before the adapter's limits).
-pub const DEFAULT_MAX_CHUNK: usize = 1 << 18;
+/// Case sets kept on the device at once (oldest evicted first).
+const CASE_SETS: usize = 8;
 
-const DESIGN_BYTES: u64 = size_of::<DesignGpu>() as u64;
-const STATE_BYTES: u64 = size_of::<DesignStateGpu>() as u64;
-/// The largest per-design record, which bounds the designs per chunk.
-const MAX_RECORD_BYTES: u64 = STATE_BYTES;
-
-/// A case's buffers on the device.
-struct CaseBuffers {
-    id: u64,
-    n_steps: u32,
-    bind_group: wgpu::BindGroup,
+/// A batch's cases on the device: the four tables and their bind group.
+pub struct CaseSet {
+    key: (Precision, Vec<u64>),
+    pub bind_group: wgpu::BindGroup,
+    /// Steps of each case, in the batch's case order.
+    pub n_steps: Arc<Vec<u32>>,
+    pub max_steps: u32,
     _buffers: [wgpu::Buffer; 4],
-}
-
-/// Buffers for one chunk of designs, reused and grown.
-struct BatchBuffers {
-    capacity: usize,
-    dispatch: wgpu::Buffer,
-    designs: wgpu::Buffer,
-    states: wgpu::Buffer,
-    readback: wgpu::Buffer,
-    bind_group: wgpu::BindGroup,
 }
 
 /// Shared state written by wgpu callbacks.
 #[derive(Default)]
-struct Health {
-    lost: Option<String>,
-    uncaptured: Vec<String>,
+pub struct Health {
+    pub lost: Option<String>,
+    pub uncaptured: Vec<String>,
+}
+
+/// Which GPU-side timers the device offers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timers {
+    /// Timestamps at the start and end of compute passes (`TIMESTAMP_QUERY`).
+    pub passes: bool,
+    /// Timestamps between commands of an encoder (`TIMESTAMP_QUERY_INSIDE_ENCODERS`): the
+    /// readback copy is timed on the GPU too.
+    pub encoders: bool,
+    /// Nanoseconds per timestamp tick.
+    pub period_ns: f64,
 }
 
 pub struct Context {
-    device: wgpu::Device,
-    queue: wgpu::Queue,
-    module: wgpu::ShaderModule,
-    pipeline_layout: wgpu::PipelineLayout,
-    pipeline: wgpu::ComputePipeline,
-    /// With `LEDGER = true`, built on the first ledger request.
-    pipeline_ledger: Option<wgpu::ComputePipeline>,
-    case_layout: wgpu::BindGroupLayout,
-    batch_layout: wgpu::BindGroupLayout,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
     pub info: wgpu::AdapterInfo,
     pub limits: wgpu::Limits,
-    cases: Vec<CaseBuffers>,
-    batch: Option<BatchBuffers>,
+    /// The adapter's features (all of them, for reports).
+    pub adapter_features: wgpu::Features,
+    /// Whether the float64 kernel can run (`SHADER_F64` enabled on the device).
+    pub f64_ok: bool,
+    pub timers: Timers,
+    pipeline_layout: wgpu::PipelineLayout,
+    case_layout: wgpu::BindGroupLayout,
+    pub batch_layout: wgpu::BindGroupLayout,
+    modules: HashMap<Precision, wgpu::ShaderModule>,
+    pipelines: HashMap<(Precision, bool), wgpu::ComputePipeline>,
+    case_sets: Vec<CaseSet>,
+    /// The two chunk buffer sets (double buffering).
+    pub slots: [Option<Slot>; 2],
     health: Arc<Mutex<Health>>,
 }
 
@@ -95,22 +97,35 @@ fn storage_entry(binding: u32, read_only: bool, min: u64) -> wgpu::BindGroupLayo
     }
 }
 
-fn lock(h: &Mutex<Health>) -> std::sync::MutexGuard<'_, Health> {
+pub fn lock(h: &Mutex<Health>) -> std::sync::MutexGuard<'_, Health> {
     h.lock().unwrap_or_else(|p| p.into_inner())
 }
 
-fn scope_error(e: wgpu::Error) -> EvalError {
+pub fn scope_error(e: wgpu::Error) -> EvalError {
     match e {
         wgpu::Error::OutOfMemory { .. } => EvalError::DeviceLost(format!("out of memory: {e}")),
         other => EvalError::Gpu(other.to_string()),
     }
 }
 
+/// Runs `f` inside validation and out-of-memory error scopes; the first error wins.
+pub fn scoped<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> Result<T, EvalError> {
+    let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let val = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let out = f();
+    let v = pollster::block_on(val.pop());
+    let o = pollster::block_on(oom.pop());
+    match v.or(o) {
+        Some(e) => Err(scope_error(e)),
+        None => Ok(out),
+    }
+}
+
 impl Context {
     /// Picks an adapter (discrete > integrated > virtual > other > CPU; `RAPS_GPU_ADAPTER`
-    /// restricts to names containing that text) and builds the device and pipeline. With
-    /// `software_ok` false, software rasterisers (device type CPU, e.g. Mesa lavapipe) are
-    /// passed over: they are slower than the CPU backend.
+    /// restricts to names containing that text) and builds the device and the float32
+    /// pipeline. With `software_ok` false, software rasterisers (device type CPU, e.g. Mesa
+    /// lavapipe) are passed over: they are slower than the CPU backend.
     pub fn new(software_ok: bool) -> Result<Context, EvalError> {
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
@@ -163,15 +178,26 @@ impl Context {
         };
         let info = adapter.get_info();
         let limits = adapter.limits();
+        let adapter_features = adapter.features();
+        let wanted = wgpu::Features::SHADER_F64
+            | wgpu::Features::TIMESTAMP_QUERY
+            | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+        let features = adapter_features & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("raps"),
-            required_features: wgpu::Features::empty(),
+            required_features: features,
             required_limits: limits.clone(),
             experimental_features: wgpu::ExperimentalFeatures::disabled(),
             memory_hints: wgpu::MemoryHints::Performance,
             trace: wgpu::Trace::Off,
         }))
         .map_err(|e| EvalError::Gpu(format!("request_device on {}: {e}", info.name)))?;
+        let passes = features.contains(wgpu::Features::TIMESTAMP_QUERY);
+        let timers = Timers {
+            passes,
+            encoders: passes && features.contains(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS),
+            period_ns: queue.get_timestamp_period() as f64,
+        };
 
         let health = Arc::new(Mutex::new(Health::default()));
         {
@@ -185,74 +211,65 @@ impl Context {
             });
         }
 
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        // Built with naga's runtime checks (index clamping, loop bounding): measured on
-        // lavapipe, the unchecked module was no faster.
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("evaluate.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(shader_source().into()),
-        });
-        let case_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("case"),
-            entries: &[
-                storage_entry(0, true, size_of::<CaseGpu>() as u64),
-                storage_entry(1, true, size_of::<BankGpu>() as u64),
-                storage_entry(2, true, size_of::<StepGpu>() as u64),
-                storage_entry(3, true, 8),
-            ],
-        });
-        let batch_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("batch"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: NonZeroU64::new(size_of::<DispatchGpu>() as u64),
+        let (case_layout, batch_layout, pipeline_layout) = scoped(&device, || {
+            let case_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("cases"),
+                entries: &[
+                    storage_entry(0, true, 0),
+                    storage_entry(1, true, 0),
+                    storage_entry(2, true, 0),
+                    storage_entry(3, true, 0),
+                ],
+            });
+            let batch_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("batch"),
+                entries: &[
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 0,
+                        visibility: wgpu::ShaderStages::COMPUTE,
+                        ty: wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Uniform,
+                            has_dynamic_offset: true,
+                            min_binding_size: NonZeroU64::new(size_of::<d::DispatchGpu>() as u64),
+                        },
+                        count: None,
                     },
-                    count: None,
-                },
-                storage_entry(1, true, DESIGN_BYTES),
-                storage_entry(2, false, STATE_BYTES),
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("evaluate"),
-            bind_group_layouts: &[Some(&case_layout), Some(&batch_layout)],
-            immediate_size: 0,
-        });
-        let pipeline = make_pipeline(&device, &pipeline_layout, &module, false);
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(EvalError::Gpu(format!("building the kernel: {e}")));
-        }
-        Ok(Context {
+                    storage_entry(1, true, 0),
+                    storage_entry(2, false, 0),
+                    storage_entry(3, false, 0),
+                ],
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("evaluate"),
+                bind_group_layouts: &[Some(&case_layout), Some(&batch_layout)],
+                immediate_size: 0,
+            });
+            (case_layout, batch_layout, pipeline_layout)
+        })?;
+        let mut ctx = Context {
             device,
             queue,
-            module,
-            pipeline_layout,
-            pipeline,
-            pipeline_ledger: None,
-            case_layout,
-            batch_layout,
             info,
             limits,
-            cases: Vec::new(),
-            batch: None,
+            adapter_features,
+            f64_ok: features.contains(wgpu::Features::SHADER_F64),
+            timers,
+            pipeline_layout,
+            case_layout,
+            batch_layout,
+            modules: HashMap::new(),
+            pipelines: HashMap::new(),
+            case_sets: Vec::new(),
+            slots: [None, None],
             health,
-        })
+        };
+        ctx.pipeline(Precision::F32, false)?;
+        Ok(ctx)
     }
 
-    /// Largest chunk the adapter's limits allow (buffer sizes, 2-D dispatch), capped at `cap`.
-    pub fn max_chunk(&self, cap: usize) -> usize {
-        let l = &self.limits;
-        let by_binding = l.max_storage_buffer_binding_size / MAX_RECORD_BYTES;
-        let by_buffer = l.max_buffer_size / MAX_RECORD_BYTES;
-        let dim = l.max_compute_workgroups_per_dimension as u64;
-        let by_dispatch = dim * dim * WORKGROUP_SIZE as u64;
-        let n = by_binding.min(by_buffer).min(by_dispatch).min(cap as u64);
-        (n as usize).max(1)
+    /// Whether the adapter is a software rasteriser (device type CPU, e.g. Mesa lavapipe).
+    pub fn is_software(&self) -> bool {
+        self.info.device_type == wgpu::DeviceType::Cpu
     }
 
     /// Whether the device was lost (callback fired).
@@ -260,329 +277,137 @@ impl Context {
         lock(&self.health).lost.clone()
     }
 
-    fn take_uncaptured(&self) -> Vec<String> {
+    pub fn take_uncaptured(&self) -> Vec<String> {
         std::mem::take(&mut lock(&self.health).uncaptured)
     }
 
-    /// Builds the ledger pipeline if it is not built yet.
-    fn ensure_ledger_pipeline(&mut self) -> Result<(), EvalError> {
-        if self.pipeline_ledger.is_some() {
-            return Ok(());
-        }
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let p = make_pipeline(&self.device, &self.pipeline_layout, &self.module, true);
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(EvalError::Gpu(format!("building the ledger kernel: {e}")));
-        }
-        self.pipeline_ledger = Some(p);
-        Ok(())
-    }
-
-    /// Uploads `case` (once per `Case::id`).
-    pub fn prepare_case(&mut self, case: &Case) -> Result<(), EvalError> {
-        if let Some(pos) = self.cases.iter().position(|c| c.id == case.id) {
-            // Most recently used goes last.
-            let c = self.cases.remove(pos);
-            self.cases.push(c);
-            return Ok(());
-        }
-        let case_c = CaseGpu::from_case(case)?;
-        let (banks, ocv) = BankGpu::all(case)?;
-        let mut steps: Vec<StepGpu> = case.steps.iter().map(StepGpu::from_step).collect();
-        if steps.is_empty() {
-            steps.push(StepGpu::default()); // zero-sized bindings are not allowed
-        }
-        let bytes = (steps.len() * size_of::<StepGpu>()) as u64;
-        if bytes > self.limits.max_storage_buffer_binding_size
-            || bytes > self.limits.max_buffer_size
-        {
-            return Err(EvalError::Gpu(format!(
-                "step table of {} steps ({bytes} bytes) exceeds the adapter's storage-buffer limit",
-                case.steps.len()
-            )));
-        }
-        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let val = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
-        let b_case = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("case constants"),
-                contents: bytemuck::bytes_of(&case_c),
-                usage,
-            });
-        let b_banks = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("banks"),
-                contents: bytemuck::cast_slice(&banks),
-                usage,
-            });
-        let b_steps = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("steps"),
-                contents: bytemuck::cast_slice(&steps),
-                usage,
-            });
-        let b_ocv = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("ocv values"),
-                contents: bytemuck::cast_slice(&ocv),
-                usage,
-            });
-        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("case"),
-            layout: &self.case_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: b_case.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: b_banks.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: b_steps.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: b_ocv.as_entire_binding(),
-                },
-            ],
-        });
-        if let Some(e) = pollster::block_on(val.pop()) {
-            return Err(scope_error(e));
-        }
-        if let Some(e) = pollster::block_on(oom.pop()) {
-            return Err(scope_error(e));
-        }
-        if self.cases.len() >= CASE_CACHE {
-            self.cases.remove(0);
-        }
-        self.cases.push(CaseBuffers {
-            id: case.id,
-            n_steps: case_c.n_steps,
-            bind_group,
-            _buffers: [b_case, b_banks, b_steps, b_ocv],
-        });
-        Ok(())
-    }
-
-    /// Makes sure the batch buffers hold `n` designs (grown to a power of two, at most `cap`).
-    fn ensure_batch(&mut self, n: usize, cap: usize) -> Result<(), EvalError> {
-        if self.batch.as_ref().is_some_and(|b| b.capacity >= n) {
-            return Ok(());
-        }
-        let capacity = n.next_power_of_two().min(cap.max(n));
-        self.batch = None; // free the old buffers first
-        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let val = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let dev = &self.device;
-        let dispatch = dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("dispatch"),
-            size: size_of::<DispatchGpu>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let designs = dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("designs"),
-            size: capacity as u64 * DESIGN_BYTES,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let states = dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("states"),
-            size: capacity as u64 * STATE_BYTES,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let readback = dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: capacity as u64 * STATE_BYTES,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let bind_group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("batch"),
-            layout: &self.batch_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: dispatch.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: designs.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: states.as_entire_binding(),
-                },
-            ],
-        });
-        if let Some(e) = pollster::block_on(val.pop()) {
-            return Err(scope_error(e));
-        }
-        if let Some(e) = pollster::block_on(oom.pop()) {
-            return Err(scope_error(e));
-        }
-        self.batch = Some(BatchBuffers {
-            capacity,
-            dispatch,
-            designs,
-            states,
-            readback,
-            bind_group,
-        });
-        Ok(())
-    }
-
-    /// Drops the batch buffers (after a failed chunk; they are made again on the next one).
-    pub fn discard_batch(&mut self) {
-        self.batch = None;
-    }
-
-    /// Runs one chunk of designs on the case last prepared with id `case_id`, with the
-    /// ledger pipeline when `ledger`; returns the designs' final loop states and the seconds
-    /// from upload to readback complete.
-    pub fn run_chunk(
+    /// The pipeline of `precision` (with the ledger when `ledger`), built on first use.
+    pub fn pipeline(
         &mut self,
-        case_id: u64,
-        designs: &[DesignGpu],
-        cap: usize,
+        precision: Precision,
         ledger: bool,
-    ) -> Result<(Vec<DesignStateGpu>, f64), EvalError> {
-        if let Some(l) = self.lost() {
-            return Err(EvalError::DeviceLost(l));
+    ) -> Result<wgpu::ComputePipeline, EvalError> {
+        if let Some(p) = self.pipelines.get(&(precision, ledger)) {
+            return Ok(p.clone());
         }
-        let n = designs.len();
-        if n == 0 {
-            return Ok((Vec::new(), 0.0));
-        }
-        if ledger {
-            self.ensure_ledger_pipeline()?;
-        }
-        self.ensure_batch(n, cap)?;
-        let pipeline = match &self.pipeline_ledger {
-            Some(p) if ledger => p,
-            _ => &self.pipeline,
-        };
-        let Some((case_bg, n_steps)) = self
-            .cases
-            .iter()
-            .find(|c| c.id == case_id)
-            .map(|c| (c.bind_group.clone(), c.n_steps))
-        else {
-            return Err(EvalError::Gpu("case not uploaded".into()));
-        };
-        let batch = self.batch.as_ref().expect("ensured above");
-        let started = Instant::now();
-        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let val = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        self.queue
-            .write_buffer(&batch.designs, 0, bytemuck::cast_slice(designs));
-        let groups = (n as u64).div_ceil(WORKGROUP_SIZE as u64);
-        let max_dim = self.limits.max_compute_workgroups_per_dimension.max(1) as u64;
-        let x = groups.min(max_dim);
-        let y = groups.div_ceil(x);
-        let bytes = n as u64 * STATE_BYTES;
-        // One submission per segment of steps: the segment bounds go in through the uniform,
-        // and a queued buffer write takes effect at the next submit.
-        let mut begin = 0u32;
-        let index = loop {
-            let end = begin.saturating_add(STEPS_PER_DISPATCH).min(n_steps);
-            let params = DispatchGpu {
-                n_designs: n as u32,
-                step_begin: begin,
-                step_end: end,
-                _pad0: 0,
-            };
-            self.queue
-                .write_buffer(&batch.dispatch, 0, bytemuck::bytes_of(&params));
-            let mut enc = self
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("evaluate"),
-                });
-            {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("evaluate"),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(pipeline);
-                pass.set_bind_group(0, &case_bg, &[]);
-                pass.set_bind_group(1, &batch.bind_group, &[]);
-                pass.dispatch_workgroups(x as u32, y as u32, 1);
-            }
-            let last = end >= n_steps;
-            if last {
-                enc.copy_buffer_to_buffer(&batch.states, 0, &batch.readback, 0, bytes);
-            }
-            let index = self.queue.submit([enc.finish()]);
-            if last {
-                break index;
-            }
-            begin = end;
-        };
-        let (tx, rx) = std::sync::mpsc::channel();
-        batch
-            .readback
-            .map_async(wgpu::MapMode::Read, 0..bytes, move |r| {
-                let _ = tx.send(r);
-            });
-        let polled = self.device.poll(wgpu::PollType::Wait {
-            submission_index: Some(index),
-            timeout: None,
-        });
-        let val_err = pollster::block_on(val.pop());
-        let oom_err = pollster::block_on(oom.pop());
-        if let Some(l) = self.lost() {
-            return Err(EvalError::DeviceLost(l));
-        }
-        if let Some(e) = oom_err {
-            return Err(scope_error(e));
-        }
-        if let Some(e) = val_err {
-            return Err(scope_error(e));
-        }
-        let mut other = self.take_uncaptured();
-        if let Err(e) = polled {
-            other.push(format!("poll: {e}"));
-        }
-        let mapped = match rx.try_recv() {
-            Ok(Ok(())) => true,
-            Ok(Err(e)) => {
-                other.push(format!("map_async: {e}"));
-                false
-            }
-            Err(_) => {
-                other.push("map_async did not complete".into());
-                false
-            }
-        };
-        if !other.is_empty() {
-            if mapped {
-                batch.readback.unmap();
-            }
-            return Err(EvalError::DeviceLost(other.join("; ")));
-        }
-        let out: Result<Vec<DesignStateGpu>, _> = batch
-            .readback
-            .get_mapped_range(0..bytes)
-            .map(|view| bytemuck::cast_slice(&view).to_vec());
-        batch.readback.unmap();
-        let out = out.map_err(|e| EvalError::DeviceLost(format!("reading results: {e}")))?;
-        // Every design must have run every step (a driver that cuts loops short is caught).
-        if let Some(r) = out.iter().find(|r| r.steps_run != n_steps) {
+        if precision == Precision::F64 && !self.f64_ok {
             return Err(EvalError::Gpu(format!(
-                "the kernel ran {} of {n_steps} steps (driver loop limit?)",
-                r.steps_run
+                "{} has no SHADER_F64: the float64 kernel cannot run",
+                self.info.name
             )));
         }
-        Ok((out, started.elapsed().as_secs_f64()))
+        let device = self.device.clone();
+        let module = match self.modules.get(&precision) {
+            Some(m) => m.clone(),
+            None => {
+                // Built with naga's runtime checks (index clamping, loop bounding): measured
+                // on lavapipe, the unchecked module was no faster.
+                let m = scoped(&device, || {
+                    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                        label: Some("evaluate.wgsl"),
+                        source: wgpu::ShaderSource::Wgsl(shader_source(precision).into()),
+                    })
+                })
+                .map_err(|e| EvalError::Gpu(format!("building the {precision} kernel: {e}")))?;
+                self.modules.insert(precision, m.clone());
+                m
+            }
+        };
+        let p = scoped(&device, || {
+            make_pipeline(&device, &self.pipeline_layout, &module, precision, ledger)
+        })
+        .map_err(|e| EvalError::Gpu(format!("building the {precision} pipeline: {e}")))?;
+        self.pipelines.insert((precision, ledger), p.clone());
+        Ok(p)
+    }
+
+    /// The largest binding or buffer the adapter allows, bytes.
+    pub fn max_binding(&self) -> u64 {
+        self.limits
+            .max_storage_buffer_binding_size
+            .min(self.limits.max_buffer_size)
+    }
+
+    /// Uploads `cases` as one case set in `precision` (cached by their ids; most recently
+    /// used last) and returns it.
+    pub fn case_set(
+        &mut self,
+        precision: Precision,
+        cases: &[&Case],
+    ) -> Result<&CaseSet, EvalError> {
+        let key = (precision, cases.iter().map(|c| c.id).collect::<Vec<u64>>());
+        if let Some(pos) = self.case_sets.iter().position(|c| c.key == key) {
+            let c = self.case_sets.remove(pos);
+            self.case_sets.push(c);
+            return Ok(self.case_sets.last().expect("just pushed"));
+        }
+        let mut t = CaseTables::default();
+        for c in cases {
+            t.push(c)?;
+        }
+        let bytes = t.bytes(precision);
+        let limit = self.max_binding();
+        for (what, b) in [
+            ("step table", &bytes.steps),
+            ("case table", &bytes.cases),
+            ("OCV table", &bytes.ocv),
+        ] {
+            if b.len() as u64 > limit {
+                return Err(EvalError::Gpu(format!(
+                    "{what} of {} bytes exceeds the adapter's storage-buffer limit ({limit})",
+                    b.len()
+                )));
+            }
+        }
+        let n_steps: Vec<u32> = t.cases.iter().map(|c| c.n_steps).collect();
+        let max_steps = n_steps.iter().copied().max().unwrap_or(0);
+        let dev = &self.device;
+        let layout = &self.case_layout;
+        let (buffers, bind_group) = scoped(dev, || {
+            let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+            let mk = |label: &str, contents: &[u8]| {
+                dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents,
+                    usage,
+                })
+            };
+            let buffers = [
+                mk("cases", &bytes.cases),
+                mk("banks", &bytes.banks),
+                mk("steps", &bytes.steps),
+                mk("ocv values", &bytes.ocv),
+            ];
+            let entries: Vec<wgpu::BindGroupEntry> = buffers
+                .iter()
+                .enumerate()
+                .map(|(i, b)| wgpu::BindGroupEntry {
+                    binding: i as u32,
+                    resource: b.as_entire_binding(),
+                })
+                .collect();
+            let bind_group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("cases"),
+                layout,
+                entries: &entries,
+            });
+            (buffers, bind_group)
+        })?;
+        if self.case_sets.len() >= CASE_SETS {
+            self.case_sets.remove(0);
+        }
+        self.case_sets.push(CaseSet {
+            key,
+            bind_group,
+            n_steps: Arc::new(n_steps),
+            max_steps,
+            _buffers: buffers,
+        });
+        Ok(self.case_sets.last().expect("just pushed"))
+    }
+
+    /// Drops the chunk buffers (after a failed chunk; they are made again on the next one).
+    pub fn discard_batch(&mut self) {
+        self.slots = [None, None];
     }
 }

@@ -1,25 +1,22 @@
 //! Every struct and constant that crosses to the GPU, written down once (with
-//! `gpu_structs!` and `shared_consts!`): the Rust definitions here and the WGSL prelude
-//! generated from them ([`wgsl_prelude`]). Each struct has a compile-time size assertion;
+//! `gpu_structs!` and `shared_consts!`): the Rust definitions here, in both kernel
+//! precisions ([`single`]: float32, [`double`]: float64), and the WGSL prelude generated
+//! from them ([`wgsl_prelude`]). Each struct has a compile-time size assertion in both;
 //! `tests/it/shader_validation.rs` checks that naga lays the WGSL twins out with the same
 //! offsets and sizes and that the kernel sees the same constants.
 //!
-//! The host converts the float64 model (`Case`, `StepPoint`, `OperatingPoint`,
-//! `DesignModel`) into these float32 records and the kernel's final loop state
-//! ([`DesignStateGpu`], the twin of `sim::raps::DesignState`) back into `DayTotals` and
-//! `LedgerSums`. Numbers that the kernel compares against the state of charge (SOC
-//! thresholds, SOC_max, SOC_0) are sent as double-float pairs ([`F32x2`]) so that the
+//! A batch holds many cases (a vehicle's parameters with one day's cycle, service load and
+//! prices): their step tables are concatenated ([`single::StepGpu`]), each case's parameter
+//! block ([`single::CaseGpu`]) says where its steps and banks start, and each design record
+//! names its case. The host conversions (float64 model → records, loop state → day totals)
+//! are in [`super::records`]. Numbers that the float32 kernel compares against the state of
+//! charge (SOC thresholds, SOC_max, SOC_0) are sent as double-float pairs so that the
 //! comparisons are as exact as the float64 reference's.
 
-use super::super::EvalError;
-use super::mirror::{self, F32x2, gpu_structs, shared_consts};
-use crate::design::Design;
-use crate::sim::steps::{OperatingPoint, StepPoint};
+use super::mirror::{self, gpu_structs, shared_consts};
+use crate::sim::flag;
 use crate::sim::trace::GenMode;
-use crate::sim::{Case, DayTotals, LedgerSums, flag};
-use crate::vehicle::engine::RAD_PER_RPM;
-use crate::vehicle::{Pack, RegenRule};
-use std::f64::consts::PI;
+use crate::vehicle::RegenRule;
 use std::mem::size_of;
 
 /// Largest table (breakpoints, gears) the kernel holds; params validation enforces it.
@@ -55,166 +52,179 @@ shared_consts! {
 }
 
 gpu_structs! {
-    /// Twin of `sim::steps::OperatingPoint`, float32.
+    /// Twin of `sim::steps::OperatingPoint`.
     pub struct OperatingPointGpu {
-        pub omega_e: f32,
-        pub k_trac: f32,
-        pub k_brake: f32,
-        pub t_loss: f32,
-        pub t_max: f32,
-        pub p_gen_max: f32,
-        pub k_head: f32,
-        pub nm_per_w: f32,
-        pub inv_eta_gen: f32,
-        pub fuel_l_per_nm: f32,
+        pub omega_e: Real,
+        pub k_trac: Real,
+        pub k_brake: Real,
+        pub t_loss: Real,
+        pub t_max: Real,
+        pub p_gen_max: Real,
+        pub k_head: Real,
+        pub nm_per_w: Real,
+        pub inv_eta_gen: Real,
+        pub fuel_l_per_nm: Real,
     }
 
-    /// One step of the design-independent table: twin of `sim::steps::StepPoint`.
+    /// One step of a case's design-independent table: twin of `sim::steps::StepPoint`.
     pub struct StepGpu {
         /// STEP_MOVING | STEP_REGEN_SPEED | STEP_DELAY_IDLE.
         pub flags: u32,
         /// Nominal gear (1-based; 0 when stopped).
         pub gear: u32,
-        pub v_mean_mps: f32,
-        pub c_mass: f32,
-        pub c_0: f32,
-        pub k_regen: f32,
-        pub p_aux_w: f32,
+        pub v_mean_mps: Real,
+        pub c_mass: Real,
+        pub c_0: Real,
+        pub k_regen: Real,
+        pub p_aux_w: Real,
         /// At the nominal gear; when stopped, at the charging idle speed.
         pub op: OperatingPointGpu,
     }
 
-    /// Case constants: `sim::raps::StepConsts` and what the kernel needs to recompute an
+    /// One case's parameter block: where its steps and banks start in the batch's
+    /// concatenated tables, `sim::raps::StepConsts`, and what the kernel needs to recompute an
     /// operating point on kickdown (`OperatingPoint::moving`). Speed tables are in engine
     /// rad/s: `tmax_w = rpm·π/30`, `gen_w = rpm_G·π/30 / N_G`.
     pub struct CaseGpu {
-        pub soc_max: F32x2,
-        pub soc_initial: F32x2,
+        pub soc_max: Pair,
+        pub soc_initial: Pair,
         pub n_steps: u32,
+        /// This case's first step in the concatenated step table.
+        pub step_offset: u32,
+        /// This case's first bank in the concatenated bank table.
+        pub bank_offset: u32,
         pub n_gears: u32,
         pub n_tmax: u32,
         pub n_gen: u32,
         /// REGEN_SURPLUS or REGEN_WHEEL_ONLY.
         pub regen_rule: u32,
-        pub dt_s: f32,
+        pub _pad0: u32,
+        pub dt_s: Real,
         /// T_R, N·m.
-        pub t_r: f32,
-        pub eta_pe: f32,
-        pub inv_eta_pe: f32,
-        pub eta_c: f32,
+        pub t_r: Real,
+        pub eta_pe: Real,
+        pub inv_eta_pe: Real,
+        pub eta_c: Real,
         /// Efficient-engine threshold (0.30).
-        pub eff_min: f32,
-        pub willans_e: f32,
-        pub wheel_r_m: f32,
+        pub eff_min: Real,
+        pub willans_e: Real,
+        pub wheel_r_m: Real,
         /// η = η_T·η_F.
-        pub eta_driveline: f32,
-        pub idle_radps: f32,
-        pub max_radps: f32,
+        pub eta_driveline: Real,
+        pub idle_radps: Real,
+        pub max_radps: Real,
         /// Loss torque `T_L(ω) = loss_c0 + loss_c2·ω²` (Engine::loss_torque_nm expanded).
-        pub loss_c0: f32,
-        pub loss_c2: f32,
+        pub loss_c0: Real,
+        pub loss_c2: Real,
         /// `fuel_l_per_nm = ω·fuel_k`, `fuel_k = dt/(e·H_L·ρ)`.
-        pub fuel_k: f32,
-        pub gen_bus_v: f32,
-        pub gen_link_eff: f32,
-        /// Exactly 1.0, read at run time: multiplying by it keeps shader compilers from
-        /// algebraically cancelling the error terms of compensated sums.
-        pub one: f32,
+        pub fuel_k: Real,
+        pub gen_bus_v: Real,
+        pub gen_link_eff: Real,
         /// `Case::idle_op`: idling at ω_idle (the stop delay).
         pub idle: OperatingPointGpu,
         /// Overall ratios `N_T(i)·N_F`, gear i at index i−1.
-        pub ratio: [f32; MAX_TABLE],
-        pub tmax_w: [f32; MAX_TABLE],
-        pub tmax_nm: [f32; MAX_TABLE],
-        pub gen_w: [f32; MAX_TABLE],
+        pub ratio: [Real; MAX_TABLE],
+        pub tmax_w: [Real; MAX_TABLE],
+        pub tmax_nm: [Real; MAX_TABLE],
+        pub gen_w: [Real; MAX_TABLE],
         /// Generator maximum current, A.
-        pub gen_imax: [f32; MAX_TABLE],
+        pub gen_imax: [Real; MAX_TABLE],
         /// Generator efficiency η_G.
-        pub gen_eff: [f32; MAX_TABLE],
+        pub gen_eff: [Real; MAX_TABLE],
     }
 
     /// One catalogue bank's OCV curve: the pack's uniform grid (`Pack::ocv`, the same for
     /// any bank count) with its values at `ocv_offset..=ocv_offset + ocv_intervals` of the
-    /// flat OCV value buffer.
+    /// flat OCV value buffer. The kernel reads it once per invocation.
     pub struct BankGpu {
         pub ocv_offset: u32,
         pub ocv_intervals: u32,
-        pub ocv_x0: f32,
-        pub ocv_inv_h: f32,
+        pub ocv_x0: Real,
+        pub ocv_inv_h: Real,
     }
 
-    /// One design resolved on the host: twin of `sim::DesignModel`.
+    /// One (case, design) pair resolved on the host: twin of `sim::DesignModel`. Everything
+    /// but the thresholds and the case index depends on the (bank, count) only and is
+    /// cached per (case, bank, count) on the host.
     pub struct DesignGpu {
-        pub soc_low: F32x2,
-        pub soc_high: F32x2,
+        pub soc_low: Pair,
+        pub soc_high: Pair,
+        /// Index of the pair's case in the batch's `cases`.
+        pub case_index: u32,
+        /// Catalogue index of the bank (within the case's banks).
         pub bank: u32,
         pub banks: u32,
+        pub _pad0: u32,
         /// Total mass M, kg.
-        pub mass_kg: f32,
+        pub mass_kg: Real,
         /// Pack resistance R, Ω.
-        pub r_ohm: f32,
+        pub r_ohm: Real,
         /// `dt/(3600·Q)`, SOC per ampere-step.
-        pub soc_per_as: f32,
+        pub soc_per_as: Real,
         /// Pack charge-current limit `n·I_chg,max`, A.
-        pub i_chg_max: f32,
+        pub i_chg_max: Real,
         /// `R·I_chg,max²` (second term of `Pack::charge_acceptance_w`), W.
-        pub accept_r_w: f32,
+        pub accept_r_w: Real,
         /// Pack discharge-current limit `n·I_dis,max`, A.
-        pub i_dis_max: f32,
+        pub i_dis_max: Real,
     }
 
-    /// Per-dispatch parameters (uniform): the chunk size and the segment of steps it runs.
+    /// Per-dispatch parameters (uniform, one entry per segment at a dynamic offset): the
+    /// chunk size and the segment of steps it runs (relative to each case's first step;
+    /// the whole day is `0..u32::MAX`).
     pub struct DispatchGpu {
         pub n_designs: u32,
         pub step_begin: u32,
         pub step_end: u32,
-        pub _pad0: u32,
+        /// Exactly 1.0, read at run time: multiplying by it keeps shader compilers from
+        /// algebraically cancelling the error terms of compensated sums.
+        pub one: f32,
     }
 
-    /// Twin of the loop sums of `sim::DayTotals`: compensated (Neumaier) sums, SOC_min a
-    /// double-float.
+    /// Twin of the loop sums of `sim::DayTotals`: compensated (Neumaier) sums and SOC_min a
+    /// double-float in float32; plain sums in float64.
     pub struct DayTotalsGpu {
-        pub soc_min: F32x2,
-        pub fuel_l: F32x2,
-        pub soc_throughput: F32x2,
-        pub regen_j: F32x2,
-        pub engine_charge_j: F32x2,
-        pub loss_j: F32x2,
-        pub stored_j: F32x2,
+        pub soc_min: Pair,
+        pub fuel_l: Pair,
+        pub soc_throughput: Pair,
+        pub regen_j: Pair,
+        pub engine_charge_j: Pair,
+        pub loss_j: Pair,
+        pub stored_j: Pair,
         pub no_root_steps: u32,
         pub over_current_steps: u32,
         pub overload_steps: u32,
         pub clamped_steps: u32,
     }
 
-    /// Twin of `sim::LedgerSums`: compensated sums (left at zero unless LEDGER).
+    /// Twin of `sim::LedgerSums` (written only by the LEDGER pipeline, in a buffer of its
+    /// own so that the plain pipeline reads back only the day totals).
     pub struct LedgerSumsGpu {
-        pub brake_work_j: F32x2,
-        pub friction_j: F32x2,
-        pub omega_rad: F32x2,
-        pub dissipated_j: F32x2,
-        pub wheel_traction_j: F32x2,
-        pub wheel_braking_j: F32x2,
-        pub gen_shaft_j: F32x2,
-        pub free_shaft_j: F32x2,
-        pub gen_loss_j: F32x2,
-        pub gen_input_j: F32x2,
-        pub battery_charge_j: F32x2,
-        pub battery_discharge_j: F32x2,
-        pub undelivered_j: F32x2,
-        pub resistive_j: F32x2,
-        pub coulombic_j: F32x2,
-        pub store_v: F32x2,
-        pub clamp_v: F32x2,
-        pub service_drive_j: F32x2,
+        pub brake_work_j: Pair,
+        pub friction_j: Pair,
+        pub omega_rad: Pair,
+        pub dissipated_j: Pair,
+        pub wheel_traction_j: Pair,
+        pub wheel_braking_j: Pair,
+        pub gen_shaft_j: Pair,
+        pub free_shaft_j: Pair,
+        pub gen_loss_j: Pair,
+        pub gen_input_j: Pair,
+        pub battery_charge_j: Pair,
+        pub battery_discharge_j: Pair,
+        pub undelivered_j: Pair,
+        pub resistive_j: Pair,
+        pub coulombic_j: Pair,
+        pub store_v: Pair,
+        pub clamp_v: Pair,
+        pub service_drive_j: Pair,
     }
 
-    /// Twin of `sim::raps::DesignState`: a design's loop state, carried between the
-    /// segments of the day in the `states` buffer and read back after the last.
+    /// Twin of `sim::raps::DesignState` without the ledger: a design's loop state, carried
+    /// between the segments of the day in the `states` buffer and read back after the last.
     pub struct DesignStateGpu {
-        pub soc: F32x2,
+        pub soc: Pair,
         pub tot: DayTotalsGpu,
-        pub ledger: LedgerSumsGpu,
         pub latched: u32,
         pub engine_on_steps: u32,
         /// Steps this design ran (GPU only: a driver that cuts loops short is caught).
@@ -223,263 +233,126 @@ gpu_structs! {
     }
 }
 
-const _: () = assert!(size_of::<OperatingPointGpu>() == 40);
-const _: () = assert!(size_of::<StepGpu>() == 68);
-const _: () = assert!(size_of::<CaseGpu>() == 528);
-const _: () = assert!(size_of::<BankGpu>() == 16);
-const _: () = assert!(size_of::<DesignGpu>() == 48);
-const _: () = assert!(size_of::<DispatchGpu>() == 16);
-const _: () = assert!(size_of::<DayTotalsGpu>() == 72);
-const _: () = assert!(size_of::<LedgerSumsGpu>() == 144);
-const _: () = assert!(size_of::<DesignStateGpu>() == 240);
+const _: () = {
+    use double as d;
+    use single as s;
+    assert!(size_of::<s::OperatingPointGpu>() == 40 && size_of::<d::OperatingPointGpu>() == 80);
+    assert!(size_of::<s::StepGpu>() == 68 && size_of::<d::StepGpu>() == 128);
+    assert!(size_of::<s::CaseGpu>() == 536 && size_of::<d::CaseGpu>() == 1040);
+    assert!(size_of::<s::BankGpu>() == 16 && size_of::<d::BankGpu>() == 24);
+    assert!(size_of::<s::DesignGpu>() == 56 && size_of::<d::DesignGpu>() == 96);
+    assert!(size_of::<s::DispatchGpu>() == 16 && size_of::<d::DispatchGpu>() == 16);
+    assert!(size_of::<s::DayTotalsGpu>() == 72 && size_of::<d::DayTotalsGpu>() == 128);
+    assert!(size_of::<s::LedgerSumsGpu>() == 144 && size_of::<d::LedgerSumsGpu>() == 288);
+    assert!(size_of::<s::DesignStateGpu>() == 96 && size_of::<d::DesignStateGpu>() == 160);
+};
 
-/// The WGSL prelude: every shared constant and struct above.
-pub fn wgsl_prelude() -> String {
-    mirror::prelude(SHARED_CONSTS, &all_structs())
+/// The kernel's float type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// float32 with a double-float SOC and compensated sums (any adapter).
+    F32,
+    /// float64, plain arithmetic as the reference's (adapters with `SHADER_F64`).
+    F64,
 }
 
-/// Steps per dispatch: the day runs in segments of at most this many steps, the loop state
-/// carried over in [`DesignStateGpu`]. This bounds the loop iterations of one invocation
-/// (llvmpipe caps them at 65535 per invocation, kickdown iterations included) and the length
-/// of one dispatch (GPU watchdogs).
-pub const STEPS_PER_DISPATCH: u32 = 8192;
-
-impl OperatingPointGpu {
-    pub fn from_op(op: &OperatingPoint) -> OperatingPointGpu {
-        OperatingPointGpu {
-            omega_e: op.omega_e as f32,
-            k_trac: op.k_trac as f32,
-            k_brake: op.k_brake as f32,
-            t_loss: op.t_loss as f32,
-            t_max: op.t_max as f32,
-            p_gen_max: op.p_gen_max as f32,
-            k_head: op.k_head as f32,
-            nm_per_w: op.nm_per_w as f32,
-            inv_eta_gen: op.inv_eta_gen as f32,
-            fuel_l_per_nm: op.fuel_l_per_nm as f32,
+impl Precision {
+    /// `f32` or `f64`: the WGSL type, and the name used by `RAPS_GPU_PRECISION`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
         }
     }
-}
 
-impl StepGpu {
-    pub fn from_step(sp: &StepPoint) -> StepGpu {
-        let mut flags = 0;
-        if sp.moving {
-            flags |= STEP_MOVING;
-        }
-        if sp.regen_speed {
-            flags |= STEP_REGEN_SPEED;
-        }
-        if sp.delay_idle {
-            flags |= STEP_DELAY_IDLE;
-        }
-        StepGpu {
-            flags,
-            gear: sp.gear,
-            v_mean_mps: sp.v_mean_mps as f32,
-            c_mass: sp.c_mass as f32,
-            c_0: sp.c_0 as f32,
-            k_regen: sp.k_regen as f32,
-            p_aux_w: sp.p_aux_w as f32,
-            op: OperatingPointGpu::from_op(&sp.op),
+    /// Both, float32 first.
+    pub const ALL: [Precision; 2] = [Precision::F32, Precision::F64];
+
+    /// Bytes of one record of each buffer in this precision.
+    pub fn sizes(self) -> RecordSizes {
+        match self {
+            Precision::F32 => RecordSizes::of::<
+                single::CaseGpu,
+                single::BankGpu,
+                single::StepGpu,
+                single::DesignGpu,
+                single::DesignStateGpu,
+                single::LedgerSumsGpu,
+            >(4),
+            Precision::F64 => RecordSizes::of::<
+                double::CaseGpu,
+                double::BankGpu,
+                double::StepGpu,
+                double::DesignGpu,
+                double::DesignStateGpu,
+                double::LedgerSumsGpu,
+            >(8),
         }
     }
 }
 
-/// A table's breakpoints: unused entries are `f32::MAX`, so the kernel's unrolled bracket
-/// search never stops in the padding.
-fn breakpoints16(
-    what: &str,
-    v: impl ExactSizeIterator<Item = f64>,
-) -> Result<[f32; MAX_TABLE], EvalError> {
-    let n = v.len();
-    let mut out = table16(what, v)?;
-    for o in &mut out[n..] {
-        *o = f32::MAX;
-    }
-    Ok(out)
-}
-
-fn table16(
-    what: &str,
-    v: impl ExactSizeIterator<Item = f64>,
-) -> Result<[f32; MAX_TABLE], EvalError> {
-    if v.len() == 0 || v.len() > MAX_TABLE {
-        return Err(EvalError::Gpu(format!(
-            "{what}: the GPU kernel holds 1 to {MAX_TABLE} entries, found {}",
-            v.len()
-        )));
-    }
-    let mut out = [0.0f32; MAX_TABLE];
-    for (o, x) in out.iter_mut().zip(v) {
-        *o = x as f32;
-    }
-    Ok(out)
-}
-
-impl CaseGpu {
-    pub fn from_case(case: &Case) -> Result<CaseGpu, EvalError> {
-        let veh = &case.params.vehicle;
-        let ctl = &veh.control;
-        let e = &veh.engine;
-        let g = &veh.generator;
-        let dl = &veh.driveline;
-        let n_steps = u32::try_from(case.steps.len())
-            .map_err(|_| EvalError::Gpu("too many steps for the GPU kernel".into()))?;
-        // Engine::loss_torque_nm: T_L = (p_LG·1e5 + k1·(k2 + k3·(S·ω)²)·Π·√(k4/B))·V_d/(N_s·π).
-        let sq = (e.k4_m / e.bore_m).sqrt();
-        let per_pa = e.displacement_l * 1e-3 / (e.strokes * PI);
-        let loss_c0 =
-            (e.gas_exchange_loss_bar * 1e5 + e.k1_pa * e.k2 * e.boost_ratio * sq) * per_pa;
-        let loss_c2 = e.k1_pa * e.k3_s2pm2 * e.stroke_m * e.stroke_m * e.boost_ratio * sq * per_pa;
-        if e.max_torque_rpm.len() != e.max_torque_nm.len()
-            || g.speed_rpm.len() != g.max_current_a.len()
-            || g.speed_rpm.len() != g.efficiency.len()
-        {
-            return Err(EvalError::Gpu("table lengths differ".into()));
-        }
-        Ok(CaseGpu {
-            soc_max: F32x2::split(ctl.soc_max),
-            soc_initial: F32x2::split(ctl.soc_initial),
-            n_steps,
-            n_gears: dl.gear_ratios.len() as u32,
-            n_tmax: e.max_torque_rpm.len() as u32,
-            n_gen: g.speed_rpm.len() as u32,
-            regen_rule: ctl.regen_rule as u32,
-            dt_s: case.dt_s as f32,
-            t_r: e.resist_torque_nm as f32,
-            eta_pe: ctl.power_electronics_efficiency as f32,
-            inv_eta_pe: (1.0 / ctl.power_electronics_efficiency) as f32,
-            eta_c: ctl.coulombic_efficiency as f32,
-            eff_min: ctl.efficient_engine_min as f32,
-            willans_e: e.willans_e as f32,
-            wheel_r_m: veh.body.wheel_radius_m as f32,
-            eta_driveline: dl.efficiency() as f32,
-            idle_radps: e.idle_radps() as f32,
-            max_radps: e.max_radps() as f32,
-            loss_c0: loss_c0 as f32,
-            loss_c2: loss_c2 as f32,
-            fuel_k: (e.fuel_coefficient_lps_per_nm(1.0) * case.dt_s) as f32,
-            gen_bus_v: g.bus_voltage_v as f32,
-            gen_link_eff: g.link_efficiency as f32,
-            one: 1.0,
-            idle: OperatingPointGpu::from_op(&case.idle_op),
-            ratio: table16(
-                "driveline.gear_ratios",
-                (1..dl.gear_ratios.len() + 1).map(|i| dl.overall_ratio(i)),
-            )?,
-            tmax_w: breakpoints16(
-                "engine.max_torque_rpm",
-                e.max_torque_rpm.iter().map(|r| r * RAD_PER_RPM),
-            )?,
-            tmax_nm: table16("engine.max_torque_nm", e.max_torque_nm.iter().copied())?,
-            gen_w: breakpoints16(
-                "generator.speed_rpm",
-                g.speed_rpm.iter().map(|r| r * RAD_PER_RPM / g.ratio),
-            )?,
-            gen_imax: table16("generator.max_current_a", g.max_current_a.iter().copied())?,
-            gen_eff: table16("generator.efficiency", g.efficiency.iter().copied())?,
-        })
+impl std::fmt::Display for Precision {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 
-impl BankGpu {
-    /// Every bank of the catalogue and the flat buffer of their OCV values (V).
-    pub fn all(case: &Case) -> Result<(Vec<BankGpu>, Vec<f32>), EvalError> {
-        let cat = &case.params.banks;
-        let mut banks = Vec::with_capacity(cat.bank.len());
-        let mut values = Vec::new();
-        for i in 0..cat.bank.len() {
-            let ocv = Pack::new(&cat.bank[i], cat.chemistry_of(i), 1).ocv;
-            if ocv.y.len() < 2 {
-                return Err(EvalError::Gpu("OCV grid with fewer than 2 points".into()));
-            }
-            banks.push(BankGpu {
-                ocv_offset: values.len() as u32,
-                ocv_intervals: (ocv.y.len() - 1) as u32,
-                ocv_x0: ocv.x0 as f32,
-                ocv_inv_h: ocv.inv_h as f32,
-            });
-            values.extend(ocv.y.iter().map(|&v| v as f32));
-        }
-        Ok((banks, values))
-    }
+/// Record sizes of one precision, bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecordSizes {
+    pub case: u64,
+    pub bank: u64,
+    pub step: u64,
+    pub design: u64,
+    pub state: u64,
+    pub ledger: u64,
+    /// One OCV value.
+    pub real: u64,
 }
 
-impl DesignGpu {
-    pub fn from_design(case: &Case, d: &Design) -> DesignGpu {
-        let m = case.design_model(d);
-        let p = &m.pack;
-        let i = p.charge_current_max_a;
-        DesignGpu {
-            soc_low: F32x2::split(m.soc_low),
-            soc_high: F32x2::split(m.soc_high),
-            bank: d.bank as u32,
-            banks: d.banks,
-            mass_kg: m.mass_kg as f32,
-            r_ohm: p.resistance_ohm as f32,
-            soc_per_as: (case.dt_s / (3600.0 * p.capacity_ah)) as f32,
-            i_chg_max: i as f32,
-            accept_r_w: (p.resistance_ohm * i * i) as f32,
-            i_dis_max: p.discharge_current_max_a as f32,
+impl RecordSizes {
+    fn of<C, B, S, D, T, L>(real: u64) -> RecordSizes {
+        RecordSizes {
+            case: size_of::<C>() as u64,
+            bank: size_of::<B>() as u64,
+            step: size_of::<S>() as u64,
+            design: size_of::<D>() as u64,
+            state: size_of::<T>() as u64,
+            ledger: size_of::<L>() as u64,
+            real,
         }
     }
 }
 
-impl DesignStateGpu {
-    /// The day totals (what `DesignState::finish` makes of the CPU state), sums in float64.
-    pub fn to_day(&self, case: &Case) -> DayTotals {
-        let t = &self.tot;
-        let dt = case.dt_s;
-        DayTotals {
-            fuel_l: t.fuel_l.value(),
-            soc_final: self.soc.value(),
-            soc_min: t.soc_min.value(),
-            soc_throughput: t.soc_throughput.value(),
-            regen_j: t.regen_j.value(),
-            engine_charge_j: t.engine_charge_j.value(),
-            service_j: case.service_j,
-            engine_on_s: self.engine_on_steps as f64 * dt,
-            idle_avoided_s: (case.steps.len() as u32).saturating_sub(self.engine_on_steps) as f64
-                * dt,
-            no_root_steps: t.no_root_steps,
-            over_current_steps: t.over_current_steps,
-            overload_steps: t.overload_steps,
-            clamped_steps: t.clamped_steps,
-            loss_j: t.loss_j.value(),
-            stored_j: t.stored_j.value(),
-        }
-    }
+/// The WGSL prelude of `precision`: every shared constant and struct above.
+pub fn wgsl_prelude(precision: Precision) -> String {
+    let structs = match precision {
+        Precision::F32 => single::all_structs(),
+        Precision::F64 => double::all_structs(),
+    };
+    mirror::prelude(precision.name(), SHARED_CONSTS, &structs)
+}
 
-    /// The ledger sums in float64.
-    pub fn ledger_sums(&self) -> LedgerSums {
-        let l = &self.ledger;
-        LedgerSums {
-            brake_work_j: l.brake_work_j.value(),
-            friction_j: l.friction_j.value(),
-            omega_rad: l.omega_rad.value(),
-            dissipated_j: l.dissipated_j.value(),
-            wheel_traction_j: l.wheel_traction_j.value(),
-            wheel_braking_j: l.wheel_braking_j.value(),
-            gen_shaft_j: l.gen_shaft_j.value(),
-            free_shaft_j: l.free_shaft_j.value(),
-            gen_loss_j: l.gen_loss_j.value(),
-            gen_input_j: l.gen_input_j.value(),
-            battery_charge_j: l.battery_charge_j.value(),
-            battery_discharge_j: l.battery_discharge_j.value(),
-            undelivered_j: l.undelivered_j.value(),
-            resistive_j: l.resistive_j.value(),
-            coulombic_j: l.coulombic_j.value(),
-            store_v: l.store_v.value(),
-            clamp_v: l.clamp_v.value(),
-            service_drive_j: l.service_drive_j.value(),
-        }
+/// Every struct of `precision` (name, size, fields), in order.
+pub fn all_structs(precision: Precision) -> Vec<mirror::StructInfo> {
+    match precision {
+        Precision::F32 => single::all_structs(),
+        Precision::F64 => double::all_structs(),
     }
 }
+
+/// Steps per dispatch on software adapters (device type CPU, e.g. Mesa lavapipe): the day
+/// runs in segments of at most this many steps, the loop state carried over in
+/// `DesignStateGpu`, because llvmpipe caps the loop iterations of one invocation at 65535
+/// (kickdown iterations included). Hardware adapters run the whole day in one dispatch
+/// (see `GpuEvaluator::set_segment_steps`).
+pub const SOFTWARE_SEGMENT_STEPS: u32 = 8192;
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::eval::gpu::mirror::{F32x2, Narrow};
 
     #[test]
     fn split_is_close() {
@@ -492,39 +365,31 @@ mod tests {
 
     #[test]
     fn every_field_is_listed_and_tightly_packed() {
-        // The listed fields cover each struct: offsets ascend and the last ends at the size
-        // (up to the struct's alignment), so no Rust field is missing from the WGSL text.
-        for s in all_structs() {
-            let offs: Vec<usize> = s.fields.iter().map(|f| f.offset).collect();
-            assert!(offs.windows(2).all(|w| w[0] < w[1]), "{}", s.name);
-            assert_eq!(offs[0], 0, "{}", s.name);
+        // The listed fields cover each struct: offsets ascend from 0, so no Rust field is
+        // missing from the WGSL text (the Pod derive has already refused hidden padding).
+        for p in Precision::ALL {
+            for s in all_structs(p) {
+                let offs: Vec<usize> = s.fields.iter().map(|f| f.offset).collect();
+                assert!(offs.windows(2).all(|w| w[0] < w[1]), "{p} {}", s.name);
+                assert_eq!(offs[0], 0, "{p} {}", s.name);
+            }
         }
     }
 
     #[test]
-    fn case_and_steps_convert() {
-        let params = crate::params::Params::defaults();
-        let cycle = crate::cycle::load("nycc").unwrap();
-        let case = Case::new(params, cycle, crate::cycle::ServiceLoad::default_reefer()).unwrap();
-        let c = CaseGpu::from_case(&case).unwrap();
-        assert_eq!(c.n_steps as usize, case.steps.len());
-        let e = &case.params.vehicle.engine;
-        for w in [60.0, 200.0, 500.0] {
-            let want = e.loss_torque_nm(w);
-            let got = c.loss_c0 as f64 + c.loss_c2 as f64 * w * w;
-            assert!(
-                (got - want).abs() < 1e-5 * want,
-                "loss torque at {w}: {got} vs {want}"
-            );
-        }
-        let (banks, ocv) = BankGpu::all(&case).unwrap();
-        assert_eq!(banks.len(), case.params.banks.bank.len());
-        let last = banks.last().unwrap();
-        assert_eq!(
-            ocv.len(),
-            (last.ocv_offset + last.ocv_intervals + 1) as usize
-        );
-        let s: Vec<StepGpu> = case.steps.iter().map(StepGpu::from_step).collect();
-        assert_eq!(s.len(), case.steps.len());
+    fn narrowing_rounds_and_widening_sums() {
+        let d = double::DesignGpu {
+            soc_low: mirror::F64x2::of(0.3),
+            mass_kg: 2800.123456789,
+            bank: 3,
+            ..Default::default()
+        };
+        let s = d.narrow();
+        assert_eq!(s.bank, 3);
+        assert_eq!(s.mass_kg, 2800.123456789f64 as f32);
+        assert!((s.soc_low.value() - 0.3).abs() < 1e-14);
+        let back = double::DesignGpu::widen(&s);
+        assert_eq!(back.soc_low.0[1], 0.0);
+        assert!((back.soc_low.value() - 0.3).abs() < 1e-14);
     }
 }

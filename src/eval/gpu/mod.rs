@@ -1,32 +1,58 @@
 //! GPU backend: a WGSL compute kernel (`shaders/evaluate.wgsl`, fn `simulate_design`) run
-//! through wgpu, float32, one invocation per design looping over all steps of the case.
+//! through wgpu, one invocation per (case, design) pair looping over the steps of its
+//! case, in float32 (any adapter) or float64 (adapters with `SHADER_F64`).
 //!
 //! - [`mirror`]: the macros that define each GPU struct and shared constant once, Rust and
-//!   WGSL text together;
-//! - [`layout`]: those structs and constants (the WGSL prelude) and the host conversions;
-//! - [`kernel`]: the assembled WGSL source and the two pipelines (override `LEDGER`);
-//! - [`context`]: device, pipelines (with and without the energy ledger), per-case uploads
-//!   (cached by `Case::id`), reusable per-batch buffers, one chunk's dispatch and readback.
+//!   WGSL text together, in both precisions;
+//! - [`layout`]: those structs and constants (the WGSL prelude), [`layout::Precision`];
+//! - [`records`]: host conversions (model → records, loop state → day totals), a batch's
+//!   concatenated case tables;
+//! - [`host`]: the coherent order of a batch, design records and end-of-day models cached
+//!   per (case, bank, count) and built in parallel;
+//! - [`kernel`]: the assembled WGSL source and the pipelines (override `LEDGER`);
+//! - [`context`]: device, features, pipelines, case sets on the device (cached by ids);
+//! - [`dispatch`]: the two chunk buffer sets, one chunk's submission and readback;
+//! - [`run`]: a batch through the kernel, chunks double-buffered, with retries and the CPU
+//!   fallback;
+//! - [`timing`]: where a batch's time goes ([`timing::Breakdown`]) and the precision
+//!   setting and its calibration.
+//!
+//! Multi-case batches ([`Evaluator::days_multi`], [`Evaluator::evaluate_multi`]) run in
+//! one pass: the pairs are sorted by (case, bank, count, thresholds) and each dispatch runs
+//! pairs of many vehicles and days over the concatenated step table; results are scattered
+//! back to the caller's order. The single-case calls are the same path with one case.
 //!
 //! A batch is split into chunks that fit the adapter's limits. A chunk that fails (device
 //! lost, out of memory, a map error) is retried at a quarter of the size, on a fresh device
-//! when the old one was lost; when it keeps failing, the remaining designs go to the CPU
+//! when the old one was lost; when it keeps failing, the remaining pairs go to the CPU
 //! backend with a notice ([`Evaluator::take_notices`]). Results already finished are kept.
 
 pub mod context;
+pub mod dispatch;
+pub mod host;
 pub mod kernel;
 pub mod layout;
 pub mod mirror;
+pub mod records;
+mod run;
+pub mod timing;
 
 use super::cpu::CpuEvaluator;
-use super::{EvalError, Evaluator, check_designs};
+use super::{EvalError, Evaluator, Pair};
 use crate::design::Design;
-use crate::sim::{Case, DayTotals, Ledger, LedgerSums};
+use crate::sim::{self, Case, DayTotals, Evaluation, Ledger};
 use context::Context;
-use layout::DesignGpu;
+use host::{Items, ModelCache};
+use layout::{Precision, SOFTWARE_SEGMENT_STEPS};
+use timing::{Breakdown, Calibration, PrecisionSetting};
 
-/// Failed chunks tolerated in one call before the rest goes to the CPU.
-const MAX_FAILURES: u32 = 4;
+/// Default largest chunk of designs per dispatch (before the adapter's limits): about one
+/// full wave of an H100-class GPU, and four chunks for a million designs, so that upload
+/// and finishing overlap the kernel.
+pub const DEFAULT_MAX_CHUNK: usize = 1 << 18;
+
+/// Environment variable that sets the steps per dispatch (`0` or `day`: the whole day).
+pub const SEGMENT_ENV: &str = "RAPS_GPU_SEGMENT_STEPS";
 
 /// Evaluates designs with the WGSL kernel.
 pub struct GpuEvaluator {
@@ -36,7 +62,15 @@ pub struct GpuEvaluator {
     /// Adapter description, kept when the context is gone.
     described: String,
     max_chunk: usize,
-    last_kernel_s: Option<f64>,
+    /// Steps per dispatch: `None` for the adapter's default (see [`Self::segment_steps`]),
+    /// `Some(None)` for the whole day, `Some(Some(n))` for segments of `n`.
+    segment_setting: Option<Option<u32>>,
+    precision_setting: PrecisionSetting,
+    /// The precision in use, once decided.
+    precision: Option<Precision>,
+    calibration: Option<Calibration>,
+    breakdown: Breakdown,
+    cache: ModelCache,
     cpu: Option<CpuEvaluator>,
     /// Test hook: after `inject_after` good chunks, `inject_failures` chunks fail as if the
     /// device were lost.
@@ -68,6 +102,20 @@ fn describe_info(info: &wgpu::AdapterInfo) -> String {
     format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type)
 }
 
+/// [`SEGMENT_ENV`]'s setting, if set.
+fn segment_env() -> Result<Option<Option<u32>>, EvalError> {
+    match std::env::var(SEGMENT_ENV) {
+        Err(_) => Ok(None),
+        Ok(v) => match v.trim() {
+            "" => Ok(None),
+            "0" | "day" => Ok(Some(None)),
+            t => t.parse::<u32>().map(|n| Some(Some(n))).map_err(|_| {
+                EvalError::Gpu(format!("{SEGMENT_ENV}={v:?}: expected steps, 0 or day"))
+            }),
+        },
+    }
+}
+
 impl GpuEvaluator {
     /// Opens the best adapter (discrete > integrated > virtual > other > CPU, so Mesa
     /// lavapipe is accepted) and builds the kernel. `NoAdapter` when there is none.
@@ -76,36 +124,143 @@ impl GpuEvaluator {
     }
 
     /// [`GpuEvaluator::new`], passing over software rasterisers unless `software_ok`
-    /// (`--backend auto` does, since the CPU backend is faster than them).
+    /// (`--backend auto` does, since the CPU backend is faster than them). The precision
+    /// follows `RAPS_GPU_PRECISION` (`f32`, `f64`, or `auto`, the default: see
+    /// [`PrecisionSetting::Auto`]); the steps per dispatch `RAPS_GPU_SEGMENT_STEPS`.
     pub fn open(software_ok: bool) -> Result<GpuEvaluator, EvalError> {
+        let precision_setting = PrecisionSetting::from_env()?;
+        let segment_setting = segment_env()?;
         let ctx = catch("opening the GPU", || Context::new(software_ok))?;
-        Ok(GpuEvaluator {
+        let mut g = GpuEvaluator {
             software_ok,
             described: describe_info(&ctx.info),
-            max_chunk: context::DEFAULT_MAX_CHUNK,
+            max_chunk: DEFAULT_MAX_CHUNK,
+            segment_setting,
+            precision_setting: PrecisionSetting::Auto,
+            precision: None,
+            calibration: None,
+            breakdown: Breakdown::default(),
+            cache: ModelCache::default(),
             ctx: Some(ctx),
-            last_kernel_s: None,
             cpu: None,
             inject_after: 0,
             inject_failures: 0,
             last_chunks: Vec::new(),
             last_fallback: 0,
             notices: Vec::new(),
-        })
+        };
+        g.set_precision(precision_setting)?;
+        Ok(g)
     }
 
     /// Whether the adapter is a software rasteriser (device type CPU, e.g. Mesa lavapipe).
     pub fn is_software(&self) -> bool {
-        self.ctx
-            .as_ref()
-            .is_some_and(|c| c.info.device_type == wgpu::DeviceType::Cpu)
+        self.ctx.as_ref().is_some_and(|c| c.is_software())
     }
 
-    /// Wall time of the last batch's chunks, from design upload to readback complete,
-    /// excluding first-time setup (context, case upload, buffer growth). `None` before the
-    /// first batch or when the last batch ran (partly) on the CPU fallback.
+    /// Whether the adapter runs the float64 kernel (`SHADER_F64`).
+    pub fn supports_f64(&self) -> bool {
+        self.ctx.as_ref().is_some_and(|c| c.f64_ok)
+    }
+
+    /// The adapter's features and the timers in use, for reports (one line each).
+    pub fn adapter_report(&self) -> Vec<String> {
+        let Some(c) = &self.ctx else {
+            return vec!["no device".into()];
+        };
+        let has = |f: wgpu::Features| {
+            if c.adapter_features.contains(f) {
+                "yes"
+            } else {
+                "no"
+            }
+        };
+        vec![
+            format!("adapter: {}", self.described),
+            format!("driver: {} {}", c.info.driver, c.info.driver_info),
+            format!(
+                "SHADER_F64 {}, TIMESTAMP_QUERY {}, TIMESTAMP_QUERY_INSIDE_ENCODERS {}, \
+                 TIMESTAMP_QUERY_INSIDE_PASSES {}; timestamp period {} ns",
+                has(wgpu::Features::SHADER_F64),
+                has(wgpu::Features::TIMESTAMP_QUERY),
+                has(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS),
+                has(wgpu::Features::TIMESTAMP_QUERY_INSIDE_PASSES),
+                c.timers.period_ns
+            ),
+            format!(
+                "limits: storage binding {} B, buffer {} B, workgroups per dimension {}",
+                c.limits.max_storage_buffer_binding_size,
+                c.limits.max_buffer_size,
+                c.limits.max_compute_workgroups_per_dimension
+            ),
+            format!(
+                "steps per dispatch: {}",
+                match self.segment_steps() {
+                    None => "the whole day".to_string(),
+                    Some(n) => n.to_string(),
+                }
+            ),
+            format!("all features: {:?}", c.adapter_features),
+        ]
+    }
+
+    /// Sets the kernel precision. `Fixed(F64)` on an adapter without `SHADER_F64` is an
+    /// error; `Auto` is decided again on the next batch.
+    pub fn set_precision(&mut self, setting: PrecisionSetting) -> Result<(), EvalError> {
+        if setting == PrecisionSetting::Fixed(Precision::F64) && !self.supports_f64() {
+            return Err(EvalError::Gpu(format!(
+                "float64 kernel asked for, but {} has no SHADER_F64",
+                self.described
+            )));
+        }
+        self.precision_setting = setting;
+        self.precision = match setting {
+            PrecisionSetting::Fixed(p) => Some(p),
+            PrecisionSetting::Auto => None,
+        };
+        self.calibration = None;
+        Ok(())
+    }
+
+    /// The precision in use (`None` while `auto` has not decided yet).
+    pub fn precision(&self) -> Option<Precision> {
+        self.precision
+    }
+
+    /// The calibration behind an `auto` choice, once made.
+    pub fn calibration(&self) -> Option<&Calibration> {
+        self.calibration.as_ref()
+    }
+
+    /// Steps per dispatch: the day runs in segments of this many steps, or in one dispatch
+    /// (`None`). Default: segments of [`SOFTWARE_SEGMENT_STEPS`] on software adapters
+    /// (lavapipe caps the loop iterations of an invocation), the whole day elsewhere (a
+    /// datacenter GPU has no watchdog or loop cap; chunks keep a dispatch under ~0.1 s on an
+    /// H100-class GPU); [`SEGMENT_ENV`] or [`GpuEvaluator::set_segment_steps`] override it.
+    pub fn segment_steps(&self) -> Option<u32> {
+        match self.segment_setting {
+            Some(s) => s,
+            None if self.is_software() => Some(SOFTWARE_SEGMENT_STEPS),
+            None => None,
+        }
+    }
+
+    /// Sets the steps per dispatch (`None`: the whole day; `Some(0)` counts as 1).
+    pub fn set_segment_steps(&mut self, steps: Option<u32>) {
+        self.segment_setting = Some(steps.map(|n| n.max(1)));
+    }
+
+    /// Kernel seconds of the last batch (timestamps where the adapter has them, else host
+    /// timers), excluding first-time setup (context, case upload, buffer growth). `None`
+    /// before the first batch or when the last batch ran (partly) on the CPU fallback.
     pub fn last_kernel_seconds(&self) -> Option<f64> {
-        self.last_kernel_s
+        (self.breakdown.timer.is_some() && self.last_fallback == 0)
+            .then_some(self.breakdown.kernel_s)
+    }
+
+    /// Where the last batch's time went.
+    pub fn last_breakdown(&self) -> &Breakdown {
+        &self.breakdown
     }
 
     /// Caps the designs per dispatch (the adapter's limits still apply); at least 1.
@@ -113,10 +268,11 @@ impl GpuEvaluator {
         self.max_chunk = designs.max(1);
     }
 
-    /// Designs per dispatch in effect now.
+    /// Designs per dispatch in effect now (in the precision in use, float32 before `auto`
+    /// has decided).
     pub fn max_chunk(&self) -> usize {
         match &self.ctx {
-            Some(c) => c.max_chunk(self.max_chunk),
+            Some(c) => c.max_chunk(self.precision.unwrap_or(Precision::F32), self.max_chunk),
             None => self.max_chunk,
         }
     }
@@ -131,6 +287,11 @@ impl GpuEvaluator {
         self.last_fallback
     }
 
+    /// (case, bank, count) entries in the host cache.
+    pub fn cached_models(&self) -> usize {
+        self.cache.len()
+    }
+
     /// Test hook: after the next `after` chunk dispatches succeed, makes `n` fail as a lost
     /// device would.
     #[doc(hidden)]
@@ -139,34 +300,8 @@ impl GpuEvaluator {
         self.inject_failures = n;
     }
 
-    fn run_chunk(
-        &mut self,
-        case: &Case,
-        designs: &[DesignGpu],
-        ledger: bool,
-        out: &mut Vec<(DayTotals, LedgerSums)>,
-    ) -> Result<f64, EvalError> {
-        if self.inject_after > 0 {
-            self.inject_after -= 1;
-        } else if self.inject_failures > 0 {
-            self.inject_failures -= 1;
-            return Err(EvalError::DeviceLost("injected failure (test hook)".into()));
-        }
-        let cap = self.max_chunk;
-        let ctx = match self.ctx.as_mut() {
-            Some(c) => c,
-            None => return Err(EvalError::DeviceLost("no device".into())),
-        };
-        catch("running the kernel", || {
-            ctx.prepare_case(case)?;
-            let (res, secs) = ctx.run_chunk(case.id, designs, cap, ledger)?;
-            out.extend(res.iter().map(|r| (r.to_day(case), r.ledger_sums())));
-            Ok(secs)
-        })
-    }
-
     /// After a failure: a lost device is replaced by a fresh one (or dropped when none
-    /// opens); otherwise only the batch buffers are dropped, to be made again.
+    /// opens); otherwise only the chunk buffers are dropped, to be made again.
     fn recover(&mut self) {
         let lost = self.ctx.as_ref().is_none_or(|c| c.lost().is_some());
         if lost {
@@ -178,99 +313,15 @@ impl GpuEvaluator {
     }
 }
 
-impl GpuEvaluator {
-    /// Day totals and ledger sums (zero unless `ledger`) of each design, in order.
-    fn run(
-        &mut self,
-        case: &Case,
-        designs: &[Design],
-        ledger: bool,
-    ) -> Result<Vec<(DayTotals, LedgerSums)>, EvalError> {
-        check_designs(case, designs)?;
-        self.last_chunks.clear();
-        self.last_fallback = 0;
-        self.last_kernel_s = None;
-        let n = designs.len();
-        let mut out = Vec::with_capacity(n);
-        if n == 0 {
-            self.last_kernel_s = Some(0.0);
-            return Ok(out);
-        }
-        // Similar designs side by side (bank, count, thresholds) follow similar trajectories,
-        // so invocations of one workgroup/warp diverge less; results are scattered back.
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| {
-            let (x, y) = (&designs[a], &designs[b]);
-            (x.bank, x.banks)
-                .cmp(&(y.bank, y.banks))
-                .then(x.soc_low.total_cmp(&y.soc_low))
-                .then(x.soc_high.total_cmp(&y.soc_high))
-        });
-        let gpu_designs: Vec<DesignGpu> = order
-            .iter()
-            .map(|&i| DesignGpu::from_design(case, &designs[i]))
-            .collect();
-        let mut chunk = self.max_chunk();
-        let mut failures = 0u32;
-        let mut kernel_s = 0.0;
-        // A case the kernel cannot hold (e.g. a table longer than layout::MAX_TABLE, set up
-        // without params validation) goes to the CPU without trying the device.
-        let mut last_err: Option<EvalError> = layout::CaseGpu::from_case(case)
-            .and(layout::BankGpu::all(case).map(|_| ()))
-            .err();
-        while last_err.is_none() && out.len() < n {
-            let pos = out.len();
-            let m = chunk.min(n - pos);
-            match self.run_chunk(case, &gpu_designs[pos..pos + m], ledger, &mut out) {
-                Ok(s) => {
-                    kernel_s += s;
-                    self.last_chunks.push(m);
-                }
-                Err(e) => {
-                    out.truncate(pos);
-                    failures += 1;
-                    if failures >= MAX_FAILURES {
-                        last_err = Some(e);
-                        break;
-                    }
-                    self.recover();
-                    chunk = (m / 4).max(1);
-                }
-            }
-        }
-        if out.len() < n {
-            let pos = out.len();
-            let rest: Vec<Design> = order[pos..].iter().map(|&i| designs[i]).collect();
-            let err = last_err.map(|e| e.to_string()).unwrap_or_default();
-            self.notices.push(format!(
-                "GPU evaluation failed ({err}); evaluating the remaining {} of {n} designs on the CPU",
-                n - pos
-            ));
-            let cpu = self.cpu.get_or_insert_with(|| CpuEvaluator::new(None));
-            out.extend(if ledger {
-                cpu.days_and_sums::<true>(case, &rest)?
-            } else {
-                cpu.days_and_sums::<false>(case, &rest)?
-            });
-            self.last_fallback = n - pos;
-        } else {
-            self.last_kernel_s = Some(kernel_s);
-        }
-        // Back to the caller's order.
-        let mut days = vec![None; n];
-        for (day, &i) in out.into_iter().zip(&order) {
-            days[i] = Some(day);
-        }
-        Ok(days
-            .into_iter()
-            .map(|d| d.expect("every design evaluated"))
-            .collect())
-    }
-}
-
 impl Evaluator for GpuEvaluator {
     fn describe(&self) -> String {
-        self.described.clone()
+        match self.precision {
+            Some(p) => format!("{}, {p} kernel", self.described),
+            None => format!(
+                "{}, f32 or f64 kernel (calibrated on first use)",
+                self.described
+            ),
+        }
     }
 
     fn kind(&self) -> &'static str {
@@ -278,7 +329,7 @@ impl Evaluator for GpuEvaluator {
     }
 
     fn last_kernel_seconds(&self) -> Option<f64> {
-        self.last_kernel_s
+        GpuEvaluator::last_kernel_seconds(self)
     }
 
     fn take_notices(&mut self) -> Vec<String> {
@@ -286,11 +337,29 @@ impl Evaluator for GpuEvaluator {
     }
 
     fn days(&mut self, case: &Case, designs: &[Design]) -> Result<Vec<DayTotals>, EvalError> {
-        Ok(self
-            .run(case, designs, false)?
-            .into_iter()
-            .map(|(day, _)| day)
-            .collect())
+        self.run_items(&[case], Items::One(designs), false, |_, _, _, day, _| day)
+    }
+
+    fn days_multi(&mut self, cases: &[&Case], pairs: &[Pair]) -> Result<Vec<DayTotals>, EvalError> {
+        self.run_items(cases, Items::Pairs(pairs), false, |_, _, _, day, _| day)
+    }
+
+    /// Day totals and the end of day, feasibility and cost, the latter with the cached
+    /// end-of-day models and overlapping the next chunk's kernel.
+    fn evaluate(&mut self, case: &Case, designs: &[Design]) -> Result<Vec<Evaluation>, EvalError> {
+        self.run_items(&[case], Items::One(designs), false, |c, d, m, day, _| {
+            sim::finish(c, d, m, &day)
+        })
+    }
+
+    fn evaluate_multi(
+        &mut self,
+        cases: &[&Case],
+        pairs: &[Pair],
+    ) -> Result<Vec<Evaluation>, EvalError> {
+        self.run_items(cases, Items::Pairs(pairs), false, |c, d, m, day, _| {
+            sim::finish(c, d, m, &day)
+        })
     }
 
     /// The ledger pipeline (override `LEDGER = true`); totals as [`Evaluator::days`] gives.
@@ -299,14 +368,8 @@ impl Evaluator for GpuEvaluator {
         case: &Case,
         designs: &[Design],
     ) -> Result<Vec<(DayTotals, Ledger)>, EvalError> {
-        let days = self.run(case, designs, true)?;
-        Ok(designs
-            .iter()
-            .zip(days)
-            .map(|(d, (day, sums))| {
-                let ledger = Ledger::raps(case, &case.design_model(d), &day, &sums);
-                (day, ledger)
-            })
-            .collect())
+        self.run_items(&[case], Items::One(designs), true, |c, _, m, day, sums| {
+            (day, Ledger::raps(c, m, &day, &sums))
+        })
     }
 }
