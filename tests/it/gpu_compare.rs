@@ -310,7 +310,10 @@ pub fn compare(
     }
     if !problems.is_empty() {
         let path = write_csv(name, cases, pairs, cpu, gpu);
-        problems.push(format!("{name}: both outputs written to {}", path.display()));
+        problems.push(format!(
+            "{name}: both outputs written to {}",
+            path.display()
+        ));
     }
     (st, problems)
 }
@@ -319,9 +322,15 @@ impl Stats {
     /// One line for the test log.
     pub fn line(&self, name: &str, steps: usize, tol: Tolerance) -> String {
         format!(
-            "{name}: {} pairs, {steps} steps in all cases; within {}: J {}, fuel {}; \
+            "{name}: {} pairs, {steps} steps in all cases; within {:e}: J {}, fuel {}; \
              worst rel J {:e}, fuel {:e}; feasibility flips {}",
-            self.n, tol.tight, self.tight_j, self.tight_fuel, self.worst_j, self.worst_fuel, self.flips
+            self.n,
+            tol.tight,
+            self.tight_j,
+            self.tight_fuel,
+            self.worst_j,
+            self.worst_fuel,
+            self.flips
         )
     }
 }

@@ -4,37 +4,18 @@
 //! Without one the tests print a notice and return — unless `RAPS_REQUIRE_GPU=1`, when they
 //! fail.
 //!
-//! Why a few designs differ: the kernel carries the state of charge as a double-float pair
-//! and sums with compensation, so its trajectory tracks the float64 one to ~1e-7; but the
-//! controller is full of threshold tests — the latch (`SOC < SOC_low`, `SOC ≥ SOC_high`),
-//! the efficient-engine test (`η_E ≥ 0.30`), braking (`F < 0`), kickdown and overload
-//! (`T_base > T_max`), `SOC ≥ SOC_max` — and a float32 rounding of a quantity that lands
-//! within ~1e-7 of its threshold takes the other branch. Most such flips change one step
-//! and are invisible at 1e-4; a flip of the latch moves a whole charging episode, which
-//! shows as a ~1e-4..1e-3 change in fuel for a handful of designs. Feasibility can flip
-//! only for designs that sit on a constraint boundary (see [`near_boundary`]).
+//! Tolerances, random designs and the boundary test are in [`crate::gpu_compare`], which
+//! also says why a few float32 designs differ.
 
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
-
-use raps::design::Design;
-use raps::eval::Evaluator;
+use crate::gpu_compare::{self as cmp, TIGHT, compare, random_designs, rel};
 use raps::eval::cpu::CpuEvaluator;
 use raps::eval::gpu::GpuEvaluator;
 use raps::eval::gpu::layout::Precision;
 use raps::eval::gpu::timing::PrecisionSetting;
-use raps::sim::{self, Case, DayTotals, Evaluation, Ledger, SOC_FLOOR_ALLOWANCE};
+use raps::eval::{Evaluator, Pair};
+use raps::sim::{self, Case, DayTotals, Evaluation, Ledger};
 use raps::vehicle::RegenRule;
-use std::io::Write;
-use std::path::PathBuf;
 use std::time::Instant;
-
-/// Relative tolerance that ≥ 99 % of designs meet (J and fuel).
-const TIGHT: f64 = 1e-4;
-/// Relative tolerance that every design meets.
-const LOOSE: f64 = 1e-2;
-/// "Near a constraint boundary": within this (relative, or absolute for SOC).
-const NEAR: f64 = 1e-3;
 
 /// The GPU evaluator with the float32 kernel (the float64 kernel's tests are in
 /// `gpu_f64.rs`).
@@ -80,168 +61,12 @@ fn case_with(name: &str, f: impl FnOnce(&mut raps::vehicle::Control)) -> Case {
     .unwrap()
 }
 
-/// Random designs across every bank: n from `min_banks` to a bank-dependent maximum
-/// (min+12; up to 40 for the small LFP banks), `soc_low ∈ [floor, 0.95]`,
-/// `soc_high ∈ [soc_low + 0.05, 1]`.
-fn random_designs(case: &Case, count: usize, seed: u64) -> Vec<Design> {
-    let mut rng = StdRng::seed_from_u64(seed);
-    let cat = &case.params.banks;
-    (0..count)
-        .map(|_| {
-            let bank = rng.random_range(0..cat.bank.len());
-            let b = &cat.bank[bank];
-            let min = b.min_banks(case.peak_service_w);
-            let max = if b.capacity_ah < 10.0 {
-                min.max(40)
-            } else {
-                min + 12
-            };
-            let soc_low = rng.random_range(b.soc_floor()..=0.95);
-            let soc_high = rng.random_range((soc_low + 0.05)..=1.0);
-            Design {
-                bank,
-                banks: rng.random_range(min..=max),
-                soc_low,
-                soc_high,
-                generator: 0,
-            }
-        })
-        .collect()
-}
-
 /// Asserts two batches of day totals are identical, naming the first difference.
 fn assert_same(a: &[DayTotals], b: &[DayTotals], what: &str) {
     assert_eq!(a.len(), b.len(), "{what}: lengths");
     if let Some(i) = (0..a.len()).find(|&i| a[i] != b[i]) {
         panic!("{what}: design {i} differs:\n{:?}\n{:?}", a[i], b[i]);
     }
-}
-
-fn rel(a: f64, b: f64) -> f64 {
-    let d = (a - b).abs();
-    if d == 0.0 {
-        0.0
-    } else {
-        d / a.abs().max(b.abs()).max(1e-12)
-    }
-}
-
-/// J without the infeasibility penalty (compared when feasibility flips at a boundary).
-fn j_unpenalised(case: &Case, e: &Evaluation) -> f64 {
-    if e.feasible {
-        e.costs.objective
-    } else {
-        e.costs.objective - case.params.economics.infeasible_penalty
-    }
-}
-
-/// Whether a design whose feasibility differs between CPU and GPU sits within [`NEAR`] of a
-/// constraint boundary. Detected on the float64 reference, two ways:
-/// 1. the SOC floor: CPU or GPU `SOC_min` within `NEAR` of `SOC_floor − 0.01`;
-/// 2. perturbation: re-simulating on the CPU with one design quantity moved by a relative
-///    `NEAR` (mass, pack resistance, capacity, discharge-current limit) or a threshold
-///    moved by `NEAR` (SOC_low, SOC_high) flips feasibility. This covers the count
-///    constraints (discriminant, over-current, overload vs the conventional van), whose
-///    margins are per-step comparisons inside the trajectory.
-///
-/// Returns which test found it.
-fn near_boundary(case: &Case, d: &Design, cpu: &Evaluation, gpu: &Evaluation) -> Option<String> {
-    let model = case.design_model(d);
-    let limit = model.pack.soc_floor - SOC_FLOOR_ALLOWANCE;
-    for (who, e) in [("cpu", cpu), ("gpu", gpu)] {
-        if (e.day.soc_min - limit).abs() <= NEAR {
-            return Some(format!(
-                "{who} soc_min {:.6} within {NEAR} of floor {limit:.6}",
-                e.day.soc_min
-            ));
-        }
-    }
-    type Perturb = (&'static str, fn(&mut sim::DesignModel, f64));
-    let perturbations: [Perturb; 6] = [
-        ("mass", |m, s| m.mass_kg *= 1.0 + s * NEAR),
-        ("resistance", |m, s| m.pack.resistance_ohm *= 1.0 + s * NEAR),
-        ("capacity", |m, s| m.pack.capacity_ah *= 1.0 + s * NEAR),
-        ("discharge limit", |m, s| {
-            m.pack.discharge_current_max_a *= 1.0 + s * NEAR
-        }),
-        ("soc_low", |m, s| m.soc_low += s * NEAR),
-        ("soc_high", |m, s| m.soc_high += s * NEAR),
-    ];
-    for (name, f) in perturbations {
-        for s in [-1.0, 1.0] {
-            let mut m = model.clone();
-            f(&mut m, s);
-            let day = sim::raps::simulate(case, &m, &mut ());
-            let e = sim::finish(case, d, &m, &day);
-            if e.feasible != cpu.feasible {
-                return Some(format!("{name} {:+e} flips feasibility", s * NEAR));
-            }
-        }
-    }
-    None
-}
-
-fn out_dir() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("target")
-        .join("gpu-equivalence");
-    if std::fs::create_dir_all(&dir).is_ok() {
-        dir
-    } else {
-        std::env::temp_dir()
-    }
-}
-
-/// Writes one CSV row per design with both outputs; returns the path.
-fn write_csv(
-    name: &str,
-    case: &Case,
-    designs: &[Design],
-    cpu: &[Evaluation],
-    gpu: &[Evaluation],
-) -> PathBuf {
-    let path = out_dir().join(format!("{name}.csv"));
-    let mut f = std::io::BufWriter::new(std::fs::File::create(&path).expect("create csv"));
-    writeln!(
-        f,
-        "index,design,cpu_j,gpu_j,rel_j,cpu_fuel_l,gpu_fuel_l,rel_fuel,cpu_feasible,gpu_feasible,cpu_flags,gpu_flags,\
-         cpu_soc_min,gpu_soc_min,cpu_soc_final,gpu_soc_final,cpu_overload,gpu_overload,cpu_no_root,gpu_no_root,\
-         cpu_over_current,gpu_over_current,cpu_regen_j,gpu_regen_j,cpu_engine_charge_j,gpu_engine_charge_j"
-    )
-    .unwrap();
-    for (i, ((d, c), g)) in designs.iter().zip(cpu).zip(gpu).enumerate() {
-        writeln!(
-            f,
-            "{i},{},{},{},{:e},{},{},{:e},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            d.label(&case.params.banks),
-            c.costs.objective,
-            g.costs.objective,
-            rel(c.costs.objective, g.costs.objective),
-            c.fuel_l_per_day,
-            g.fuel_l_per_day,
-            rel(c.fuel_l_per_day, g.fuel_l_per_day),
-            c.feasible,
-            g.feasible,
-            c.flags,
-            g.flags,
-            c.day.soc_min,
-            g.day.soc_min,
-            c.day.soc_final,
-            g.day.soc_final,
-            c.day.overload_steps,
-            g.day.overload_steps,
-            c.day.no_root_steps,
-            g.day.no_root_steps,
-            c.day.over_current_steps,
-            g.day.over_current_steps,
-            c.day.regen_j,
-            g.day.regen_j,
-            c.day.engine_charge_j,
-            g.day.engine_charge_j,
-        )
-        .unwrap();
-    }
-    path
 }
 
 /// Compares GPU and CPU on `count` random designs of cycle `name`; returns the problems.
@@ -258,67 +83,32 @@ fn compare_case(
     count: usize,
     seed: u64,
 ) -> Vec<String> {
-    let case = case.clone();
-    let designs = random_designs(&case, count, seed);
+    let designs = random_designs(case, count, seed);
     let t = Instant::now();
-    let g = gpu.evaluate(&case, &designs).expect("GPU evaluate");
+    let g = gpu.evaluate(case, &designs).expect("GPU evaluate");
     let tg = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let c = CpuEvaluator::new(None)
-        .evaluate(&case, &designs)
+        .evaluate(case, &designs)
         .expect("CPU evaluate");
     let tc = t.elapsed().as_secs_f64();
-
-    let mut problems = Vec::new();
-    let (mut tight_j, mut tight_fuel, mut flips, mut worst_j, mut worst_fuel) =
-        (0, 0, 0, 0.0f64, 0.0f64);
-    for (i, ((d, ce), ge)) in designs.iter().zip(&c).zip(&g).enumerate() {
-        let (cj, gj) = if ce.feasible == ge.feasible {
-            (ce.costs.objective, ge.costs.objective)
-        } else {
-            flips += 1;
-            match near_boundary(&case, d, ce, ge) {
-                Some(why) => eprintln!("{name} design {i} ({}): feasibility cpu {} gpu {} — near a boundary: {why}",
-                    d.label(&case.params.banks), ce.feasible, ge.feasible),
-                None => problems.push(format!(
-                    "{name} design {i} ({}): feasibility cpu {} (flags {}) gpu {} (flags {}), not near a boundary",
-                    d.label(&case.params.banks), ce.feasible, ce.flags, ge.feasible, ge.flags
-                )),
-            }
-            (j_unpenalised(&case, ce), j_unpenalised(&case, ge))
-        };
-        let rj = rel(cj, gj);
-        let rf = rel(ce.fuel_l_per_day, ge.fuel_l_per_day);
-        worst_j = worst_j.max(rj);
-        worst_fuel = worst_fuel.max(rf);
-        tight_j += (rj <= TIGHT) as usize;
-        tight_fuel += (rf <= TIGHT) as usize;
-        if rj > LOOSE || rf > LOOSE {
-            problems.push(format!(
-                "{name} design {i} ({}): rel J {rj:e}, rel fuel {rf:e} > {LOOSE}",
-                d.label(&case.params.banks)
-            ));
-        }
-    }
-    let n = designs.len();
+    let pairs: Vec<Pair> = designs
+        .iter()
+        .map(|&design| Pair { case: 0, design })
+        .collect();
+    let (st, problems) = compare(
+        &format!("{name}-seed{seed}"),
+        &[case],
+        &pairs,
+        &g,
+        &c,
+        cmp::F32,
+    );
     eprintln!(
-        "{name}: {n} designs × {} steps; GPU {tg:.2} s (kernel {:.2} s), CPU {tc:.2} s; \
-         within {TIGHT}: J {tight_j}, fuel {tight_fuel}; worst rel J {worst_j:e}, fuel {worst_fuel:e}; feasibility flips {flips}",
-        case.len(),
+        "{}; GPU {tg:.2} s (kernel {:.2} s), CPU {tc:.2} s",
+        st.line(name, case.len(), cmp::F32),
         gpu.last_kernel_seconds().unwrap_or(f64::NAN)
     );
-    if (tight_j as f64) < 0.99 * n as f64 || (tight_fuel as f64) < 0.99 * n as f64 {
-        problems.push(format!(
-            "{name}: only {tight_j} (J) / {tight_fuel} (fuel) of {n} designs within {TIGHT}"
-        ));
-    }
-    if !problems.is_empty() {
-        let path = write_csv(&format!("{name}-seed{seed}"), &case, &designs, &c, &g);
-        problems.push(format!(
-            "{name}: both outputs written to {}",
-            path.display()
-        ));
-    }
     problems
 }
 
@@ -509,7 +299,7 @@ fn gpu_matches_cpu_with_model_options() {
 }
 
 /// Relative tolerances of a GPU ledger term against the CPU's, as a share of the fuel
-/// energy: 99 % of designs within [`TIGHT`], every design within [`LOOSE`].
+/// energy: 99 % of designs within [`TIGHT`], every design within [`cmp::LOOSE`].
 #[test]
 fn gpu_ledger_matches_cpu() {
     let Some(mut g) = gpu() else { return };
@@ -545,7 +335,7 @@ fn gpu_ledger_matches_cpu() {
                 if r > worst.0 {
                     worst = (r, term.clone(), i);
                 }
-                if r > LOOSE {
+                if r > cmp::LOOSE {
                     problems.push(format!(
                         "{name} {rule:?} design {i}: ledger {term} GPU {a} vs CPU {b} J"
                     ));

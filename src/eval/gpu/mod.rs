@@ -76,6 +76,8 @@ pub struct GpuEvaluator {
     /// device were lost.
     inject_after: u32,
     inject_failures: u32,
+    /// Test hook: the largest case table (bytes) of one case group, below the adapter's.
+    case_table_limit: Option<u64>,
     /// Chunk sizes of the last call, in order (for tests and diagnostics).
     last_chunks: Vec<usize>,
     /// Designs the last call sent to the CPU fallback.
@@ -145,6 +147,7 @@ impl GpuEvaluator {
             cpu: None,
             inject_after: 0,
             inject_failures: 0,
+            case_table_limit: None,
             last_chunks: Vec::new(),
             last_fallback: 0,
             notices: Vec::new(),
@@ -298,6 +301,14 @@ impl GpuEvaluator {
     pub fn inject_chunk_failures(&mut self, after: u32, n: u32) {
         self.inject_after = after;
         self.inject_failures = n;
+    }
+
+    /// Test hook: splits a multi-case batch into case groups whose step tables hold at most
+    /// `bytes` (each case at least one group), as the adapter's binding limit does for big
+    /// fleets.
+    #[doc(hidden)]
+    pub fn set_case_table_limit(&mut self, bytes: Option<u64>) {
+        self.case_table_limit = bytes;
     }
 
     /// After a failure: a lost device is replaced by a fresh one (or dropped when none

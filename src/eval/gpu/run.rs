@@ -182,7 +182,11 @@ impl GpuEvaluator {
     /// the kernel cannot hold (e.g. a table longer than `layout::MAX_TABLE`, set up without
     /// params validation) alone, for the CPU.
     fn groups(&self, cases: &[&Case], precision: Precision) -> Vec<Group> {
-        let limit = self.ctx.as_ref().map_or(u64::MAX, |c| c.max_binding());
+        let limit = self
+            .ctx
+            .as_ref()
+            .map_or(u64::MAX, |c| c.max_binding())
+            .min(self.case_table_limit.unwrap_or(u64::MAX));
         let sizes = precision.sizes();
         let mut out = Vec::new();
         let (mut start, mut step_bytes, mut case_bytes) = (0, 0u64, 0u64);
