@@ -6,12 +6,16 @@
 //! unless `RAPS_REQUIRE_GPU=1` or `RAPS_GPU_ADAPTER` asks for it. Which paths run, and why a
 //! GPU was passed over, is said on stderr with a progress bar per timing; the table goes to
 //! stdout. The GPU batch is sized to about a second per timing unless `--gpu-designs` is
-//! given, so the default run takes seconds on any machine.
+//! given, so the default run takes seconds on any machine. The GPU part ([`gpu`]) times
+//! each kernel precision the adapter runs and prints a breakdown (host preparation, upload,
+//! kernel, readback) and the host path per design after the table.
+
+mod gpu;
 
 use super::progress::Bar;
 use super::{BackendArg, ModelArgs, load_cycle};
 use crate::design::random_designs;
-use crate::eval::{Evaluator, cpu::CpuEvaluator, gpu::GpuEvaluator};
+use crate::eval::{Evaluator, cpu::CpuEvaluator};
 use crate::progress::Progress;
 use crate::sim::Case;
 use anyhow::Result;
@@ -37,6 +41,8 @@ pub struct BenchArgs {
     /// Timed repetitions (the best is reported).
     #[arg(long, default_value_t = 3)]
     pub repeat: usize,
+    #[command(flatten)]
+    pub gpu: gpu::GpuBenchArgs,
     #[command(flatten)]
     pub model: ModelArgs,
 }
@@ -79,19 +85,6 @@ fn time(
     }
     bar.finish();
     Ok((best, kernel))
-}
-
-/// The GPU batch for about `target_s` per timing: 512 designs timed once, scaled.
-fn gpu_batch(ev: &mut dyn Evaluator, case: &Case, target_s: f64, bar: &mut Bar) -> Result<usize> {
-    const PROBE: usize = 512;
-    bar.stage(&format!("GPU: sizing the batch ({PROBE} designs)"), None);
-    let designs = random_designs(&case.params.banks, case.peak_service_w, PROBE, 12, 11);
-    ev.days(case, &designs[..64])?;
-    let t = Instant::now();
-    ev.days(case, &designs)?;
-    let per_design = t.elapsed().as_secs_f64() / PROBE as f64;
-    let n = (target_s / per_design.max(1e-12)) as usize / PROBE * PROBE;
-    Ok(n.clamp(PROBE, 1 << 20))
 }
 
 /// `1.28e8` as `128.0 M`.
@@ -152,22 +145,6 @@ fn print_table(rows: &[Row], steps: f64) {
     }
 }
 
-/// Opens the GPU for `--backend`: `gpu` takes any adapter; `auto` follows
-/// [`crate::eval::make`]'s rule (software adapters only when asked for): `Ok(Err(why))`
-/// when `auto` passes over the GPU.
-fn open_gpu(backend: BackendArg) -> Result<std::result::Result<GpuEvaluator, String>> {
-    let require = std::env::var("RAPS_REQUIRE_GPU").is_ok_and(|v| v == "1");
-    let named = std::env::var_os("RAPS_GPU_ADAPTER").is_some();
-    match backend {
-        BackendArg::Gpu => Ok(Ok(GpuEvaluator::new()?)),
-        _ => match GpuEvaluator::open(require || named) {
-            Ok(g) => Ok(Ok(g)),
-            Err(e) if require => Err(e.into()),
-            Err(e) => Ok(Err(e.to_string())),
-        },
-    }
-}
-
 pub fn run(a: &BenchArgs) -> Result<()> {
     let started = Instant::now();
     let case = Case::new(a.model.params()?, load_cycle(&a.cycle)?, a.model.service()?)?;
@@ -176,7 +153,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let gpu = if a.backend == BackendArg::Cpu {
         None
     } else {
-        Some(open_gpu(a.backend)?)
+        Some(gpu::open(a.backend)?)
     };
     let mut paths = Vec::new();
     if a.backend != BackendArg::Gpu {
@@ -210,29 +187,15 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             });
         }
     }
-    if let Some(Ok(mut g)) = gpu {
-        let n = match a.gpu_designs {
-            Some(n) => n.max(1),
-            None => gpu_batch(&mut g, &case, 1.0, &mut bar)?,
-        };
-        let path = format!("GPU {}", g.describe());
-        let (s, kernel) = time(&mut g, &case, n, a.repeat, &mut bar, &path)?;
-        rows.push(Row {
-            path: format!("{path}, wall"),
-            designs: n,
-            seconds: s,
-        });
-        if let Some(k) = kernel {
-            rows.push(Row {
-                path: format!("{path}, kernels only"),
-                designs: n,
-                seconds: k,
-            });
-        }
-        super::print_notices(&mut g);
+    let mut after = Vec::new();
+    if let Some(Ok(g)) = gpu {
+        after = gpu::run(g, &case, a, &mut bar, &mut rows)?;
     }
     bar.finish();
     print_table(&rows, steps);
+    for line in after {
+        println!("{line}");
+    }
     eprintln!("bench took {:.1} s", started.elapsed().as_secs_f64());
     Ok(())
 }

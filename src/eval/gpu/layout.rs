@@ -12,6 +12,16 @@
 //! are in [`super::records`]. Numbers that the float32 kernel compares against the state of
 //! charge (SOC thresholds, SOC_max, SOC_0) are sent as double-float pairs so that the
 //! comparisons are as exact as the float64 reference's.
+//!
+//! Memory layout. The step table stays an array of structs: the pairs of a chunk are sorted
+//! by case, so the invocations of a warp (or a lavapipe SIMD group) read the same step at
+//! the same time — one 68-byte record (float32), a broadcast from one or two cache lines,
+//! where a structure of arrays would touch seventeen. A design record is read, and a loop
+//! state written, once per invocation (the whole day is one dispatch on hardware adapters),
+//! so their layout costs nothing per step. What is split out is what the plain pipeline
+//! does not need: the ledger sums live in their own buffer ([`single::LedgerSumsGpu`]),
+//! so a chunk reads back 96 bytes per design instead of 240. The bank's OCV grid
+//! ([`single::BankGpu`]) is read once per invocation into a private variable.
 
 use super::mirror::{self, gpu_structs, shared_consts};
 use crate::sim::flag;
