@@ -9,8 +9,17 @@
 //!   (`time_s,speed_mps,grade`, usable as `raps simulate --cycle`), their statistics and the
 //!   cleaning report.
 //!
-//! The fleet analysis (designs over every vehicle and day) will be `raps fleet run MANIFEST
-//! --out DIR`; the name is kept free for it.
+//! and the analysis side:
+//!
+//! - `raps fleet run MANIFEST --out DIR` ([`run`]): per-vehicle optima, the fleet-standard
+//!   design, totals, the retrofit order under the budget and break-even prices, as a report;
+//! - `raps fleet sweep MANIFEST --out FILE.csv [--shard K/N]` and `raps fleet merge`
+//!   ([`sweep`]): the sharded, resumable evaluation behind it, for many machines;
+//! - `raps fleet bench` ([`bench`]): a synthetic fleet in memory, timed.
+
+mod bench;
+mod run;
+mod sweep;
 
 use super::write_atomic;
 use crate::cycle::log::{self, LogOptions};
@@ -36,6 +45,14 @@ pub enum FleetCommand {
     Check(CheckArgs),
     /// Clean one CSV or GPX log into per-day trace CSVs, statistics and a cleaning report.
     Ingest(IngestArgs),
+    /// Analyse a fleet: per-vehicle optima, the standard design, totals, the retrofit order under the budget; write the report.
+    Run(run::RunArgs),
+    /// Evaluate every (vehicle, day, generator, design) of a fleet to CSV, optionally one shard (resumable).
+    Sweep(sweep::SweepArgs),
+    /// Merge the shards of a fleet sweep into one CSV (the same as a single run).
+    Merge(sweep::MergeArgs),
+    /// Time the multi-case evaluation on a synthetic fleet in memory (design-days/s, design-steps/s).
+    Bench(bench::BenchArgs),
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -92,6 +109,10 @@ pub fn run(a: &FleetArgs) -> Result<()> {
         FleetCommand::Synth(s) => synth(s),
         FleetCommand::Check(c) => check(c),
         FleetCommand::Ingest(i) => ingest(i),
+        FleetCommand::Run(r) => run::run(r),
+        FleetCommand::Sweep(s) => sweep::sweep(s),
+        FleetCommand::Merge(m) => sweep::merge(m),
+        FleetCommand::Bench(b) => bench::run(b),
     }
 }
 

@@ -110,6 +110,14 @@ impl GeneratorCatalogue {
                     "expected a non-empty name",
                 ));
             }
+            if g.name == super::manifest::OWN {
+                return Err(InputError::field(
+                    file,
+                    line("name"),
+                    "generator.name",
+                    "`own` is reserved for a vehicle's own generator: expected another name",
+                ));
+            }
             if out.iter().any(|o: &NamedGenerator| o.name == g.name) {
                 return Err(InputError::field(
                     file,

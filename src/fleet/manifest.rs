@@ -26,7 +26,7 @@
 //! preset = "gmc_savana_2500"             # or vehicle_file = "vans/custom.toml" (relative to this file)
 //! fuel = "gasoline"                      # optional: default from the engine's fuel density
 //! service = "reefer_1100w"               # shipped name, "none", or a file (.toml periodic, .csv per second)
-//! generators = ["thesis_185a", "belt_14v_250a"]   # catalogue names; default: the preset's own
+//! generators = ["own", "belt_14v_250a"]   # catalogue names, `own` = the preset's; default: own
 //! count = 12                             # identical vans this entry stands for; or weight = 12.5
 //! cargo_mass_kg = 400                    # optional: every day of this vehicle
 //!
@@ -65,6 +65,8 @@ pub use super::sources::{Cargo, DaySource, MAX_CARGO_KG, MAX_LOG_FILES, MAX_ROUT
 
 /// Most vehicle entries in one manifest.
 pub const MAX_VEHICLES: usize = 100_000;
+/// The name of a vehicle's own (preset) generator among its options.
+pub const OWN: &str = "own";
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ManifestFile {
@@ -106,6 +108,9 @@ pub struct FleetVehicle {
     pub service: ServiceLoad,
     /// Generator options (at least one; the preset's own, named `own`, by default).
     pub generators: Vec<NamedGenerator>,
+    /// The fleet-wide number of each option ([`crate::design::Design::generator`]): 0 for
+    /// the preset's own, else its index in [`Fleet::generator_names`].
+    pub generator_ids: Vec<u32>,
     /// How many identical vehicles this entry stands for (count or weight).
     pub weight: f64,
     pub days: Vec<DaySource>,
@@ -121,6 +126,10 @@ pub struct Fleet {
     pub economics: FleetEconomics,
     pub log: LogOptions,
     pub vehicles: Vec<FleetVehicle>,
+    /// Generator option numbers: `generator_names[id]`; `[0]` is `own` (each vehicle's
+    /// preset generator), then the catalogue generators any vehicle offers, numbered from 1
+    /// in catalogue order.
+    pub generator_names: Vec<String>,
 }
 
 impl Fleet {
@@ -182,6 +191,28 @@ impl Fleet {
             vehicles.push(v);
         }
         let name = m.name.unwrap_or_else(|| crate::cycle::log::stem_of(file));
+        // Fleet-wide generator numbers: 0 = own, then the offered catalogue entries.
+        let mut generator_names = vec![OWN.to_string()];
+        for n in catalogue.names() {
+            let offered = vehicles
+                .iter()
+                .any(|v| v.generators.iter().any(|g| g.name == n));
+            if offered && n != OWN {
+                generator_names.push(n.to_string());
+            }
+        }
+        for v in &mut vehicles {
+            v.generator_ids = v
+                .generators
+                .iter()
+                .map(|g| {
+                    generator_names
+                        .iter()
+                        .position(|n| *n == g.name)
+                        .unwrap_or(0) as u32
+                })
+                .collect();
+        }
         Ok(Fleet {
             file: file.to_string(),
             base: base.to_path_buf(),
@@ -189,6 +220,7 @@ impl Fleet {
             economics,
             log,
             vehicles,
+            generator_names,
         })
     }
 
@@ -295,27 +327,32 @@ fn resolve_vehicle(
         InputError::UnknownName { known, .. } => ferr("service", format!("unknown service load `{service_name}`: expected one of {known}, or a file relative to the manifest")),
         other => other,
     })?;
+    let own = NamedGenerator::new(
+        OWN,
+        &format!("the generator of {vehicle_source}"),
+        vehicle.generator.clone(),
+    );
     let generators = if e.generators.is_empty() {
-        vec![NamedGenerator::new(
-            "own",
-            &format!("the generator of {vehicle_source}"),
-            vehicle.generator.clone(),
-        )]
+        vec![own]
     } else {
         let mut out: Vec<NamedGenerator> = Vec::new();
         for g in &e.generators {
+            if out.iter().any(|o| o.name == *g) {
+                return Err(ferr("generators", format!("`{g}` appears twice")));
+            }
+            if g == OWN {
+                out.push(own.clone());
+                continue;
+            }
             let found = catalogue.get(g).map_err(|_| {
                 ferr(
                     "generators",
                     format!(
-                        "unknown generator `{g}`: expected one of {}",
+                        "unknown generator `{g}`: expected `{OWN}` or one of {}",
                         catalogue.names().join(", ")
                     ),
                 )
             })?;
-            if out.iter().any(|o| o.name == *g) {
-                return Err(ferr("generators", format!("`{g}` appears twice")));
-            }
             out.push(found.clone());
         }
         out
@@ -360,6 +397,7 @@ fn resolve_vehicle(
         fuel,
         service,
         generators,
+        generator_ids: Vec::new(),
         weight,
         days,
     })

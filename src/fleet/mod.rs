@@ -8,12 +8,31 @@
 //! - [`generators`]: the generator catalogue (belt alternators, PTO generators);
 //! - [`synth`]: synthetic delivery days from EPA segments; [`synth_write`]: `raps fleet
 //!   synth`'s deterministic, atomic writer of a synthetic fleet (manifest + CSV/GPX logs).
+//!
+//! and the analysis side:
+//!
+//! - [`cases`]: a day as the model sees it (parked stretches cut) and its cases, one per
+//!   generator option; [`survey`]: the first pass over the days (checks, sums, fingerprint);
+//! - [`designs`]: the fleet grid and each vehicle's part of it;
+//! - [`engine`]: the streamed bulk evaluation of (vehicle, day, generator, design);
+//! - [`analysis`]: per-vehicle optima, the fleet-standard design, totals, the retrofit
+//!   order under the budget, break-even fuel prices;
+//! - [`sweep`]: the sharded, resumable fleet sweep (CSV rows through the verified machinery
+//!   of [`crate::sweep`]); [`bench`]: a synthetic fleet in memory, timed.
 
+pub mod analysis;
+pub mod bench;
+pub mod cases;
 pub mod days;
+pub mod designs;
 pub mod economics;
+pub mod engine;
 pub mod generators;
 pub mod manifest;
 pub mod sources;
+pub mod survey;
+pub mod sweep;
+pub mod sweep_record;
 pub mod synth;
 pub mod synth_write;
 
@@ -71,6 +90,12 @@ impl Fuel {
 pub enum FleetError {
     #[error(transparent)]
     Input(#[from] InputError),
+    #[error(transparent)]
+    Eval(#[from] crate::eval::EvalError),
+    #[error(transparent)]
+    Fs(#[from] crate::fsio::FsError),
+    #[error(transparent)]
+    Sweep(#[from] crate::sweep::SweepError),
     #[error("{path}: cannot write: {source}")]
     Write {
         path: PathBuf,

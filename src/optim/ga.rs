@@ -13,6 +13,12 @@
 //! - **SOC_low, SOC_high** (continuous): blend (BLX-α) crossover, Gaussian mutation scaled
 //!   to the threshold range and shrinking with the generations.
 //!
+//! - **generator** (categorical, fleet studies only: [`run_with_generators`]): a design's
+//!   generator option; random designs take the options in turn, crossover takes either
+//!   parent's, mutation switches to another option with probability
+//!   [`GaConfig::generator_switch`]. With fewer than two options there is no gene and no
+//!   random number is drawn for it, so single-generator runs are unchanged.
+//!
 //! [`Space::repair`] runs after every operator, so every design asked for lies in the space
 //! (bounds and the 5 % threshold gap). Selection is by tournament; the best
 //! [`GaConfig::elites`] members pass unchanged. With several banks, *bank niches*
@@ -55,6 +61,9 @@ pub struct GaConfig {
     pub mutation_rate: f64,
     /// Per-child probability of switching to another allowed bank. Default 0.05.
     pub bank_switch: f64,
+    /// Per-child probability of switching to another generator option (only with several,
+    /// [`run_with_generators`]). Default 0.1.
+    pub generator_switch: f64,
     /// Bank niches: share of each generation bred within each bank (split evenly, parents
     /// of that bank only), and each bank's best member kept as an elite, so that a bank
     /// whose good region is narrow is not crowded out early. 0 = off; no effect with one
@@ -87,6 +96,7 @@ impl Default for GaConfig {
             crossover_rate: 0.8,
             mutation_rate: 0.25,
             bank_switch: 0.05,
+            generator_switch: 0.1,
             bank_share: 0.25,
             mutation_scale: 0.1,
             mutation_shrink: 0.8,
@@ -124,6 +134,7 @@ impl GaConfig {
         rate(self.crossover_rate, "crossover rate")?;
         rate(self.mutation_rate, "mutation rate")?;
         rate(self.bank_switch, "bank switch rate")?;
+        rate(self.generator_switch, "generator switch rate")?;
         rate(self.bank_share, "bank share")?;
         rate(self.mutation_shrink, "mutation shrink")?;
         if !(self.mutation_scale > 0.0 && self.mutation_scale.is_finite()) {
@@ -170,6 +181,11 @@ impl GaConfig {
     /// Sets [`GaConfig::bank_switch`].
     pub fn with_bank_switch(mut self, v: f64) -> Self {
         self.bank_switch = v;
+        self
+    }
+    /// Sets [`GaConfig::generator_switch`].
+    pub fn with_generator_switch(mut self, v: f64) -> Self {
+        self.generator_switch = v;
         self
     }
     /// Sets [`GaConfig::bank_share`] (0 = no bank niches).
@@ -226,6 +242,25 @@ pub fn run<P: Problem>(
     run_with_rng(space, cfg, problem, &mut StdRng::seed_from_u64(cfg.seed))
 }
 
+/// [`run`] with a generator gene over `generators` (fleet-wide option numbers, see
+/// [`crate::design::Design::generator`]); `&[]` or one option is [`run`].
+///
+/// # Panics
+/// If `cfg` fails [`GaConfig::validate`] or `space` has no banks.
+pub fn run_with_generators<P: Problem>(
+    space: &Space,
+    generators: &[u32],
+    cfg: &GaConfig,
+    problem: &mut P,
+) -> Result<Outcome, EvalError> {
+    evolve(
+        &Genes { space, generators },
+        cfg,
+        problem,
+        &mut StdRng::seed_from_u64(cfg.seed),
+    )
+}
+
 /// [`run`] with a caller's random generator (`cfg.seed` is not used).
 ///
 /// # Panics
@@ -236,6 +271,59 @@ pub fn run_with_rng<P: Problem, R: Rng>(
     problem: &mut P,
     rng: &mut R,
 ) -> Result<Outcome, EvalError> {
+    evolve(
+        &Genes {
+            space,
+            generators: &[],
+        },
+        cfg,
+        problem,
+        rng,
+    )
+}
+
+/// The search space and the generator options (the gene exists with two or more).
+#[derive(Clone, Copy)]
+pub(crate) struct Genes<'a> {
+    pub space: &'a Space,
+    pub generators: &'a [u32],
+}
+
+impl Genes<'_> {
+    /// Whether the generator is a gene.
+    pub(crate) fn has_generator_gene(&self) -> bool {
+        self.generators.len() > 1
+    }
+
+    /// Moves a design into the space and onto one of the generator options.
+    pub(crate) fn repair(&self, d: &mut Design) {
+        self.space.repair(d);
+        if let Some(&first) = self.generators.first()
+            && !self.generators.contains(&d.generator)
+        {
+            d.generator = first;
+        }
+    }
+
+    /// Moves `d` to another generator option, uniformly (needs two or more).
+    pub(crate) fn switch_generator<R: Rng>(&self, d: &mut Design, rng: &mut R) {
+        let g = self.generators;
+        let here = g.iter().position(|x| *x == d.generator).unwrap_or(0);
+        let mut j = rng.random_range(0..g.len() - 1);
+        if j >= here {
+            j += 1;
+        }
+        d.generator = g[j];
+    }
+}
+
+fn evolve<P: Problem, R: Rng>(
+    genes: &Genes,
+    cfg: &GaConfig,
+    problem: &mut P,
+    rng: &mut R,
+) -> Result<Outcome, EvalError> {
+    let space = genes.space;
     if let Err(e) = cfg.validate() {
         panic!("invalid GaConfig: {e}");
     }
@@ -245,7 +333,7 @@ pub fn run_with_rng<P: Problem, R: Rng>(
     );
 
     let mut pop: Vec<Design> = (0..cfg.population)
-        .map(|i| random_design(space, i, rng))
+        .map(|i| random_design(genes, i, rng))
         .collect();
     let mut tracker = Tracker::default();
     let scores = tracker.evaluate(problem, &pop)?;
@@ -256,7 +344,7 @@ pub fn run_with_rng<P: Problem, R: Rng>(
     for g in 1..=cfg.max_generations {
         let scale = cfg.mutation_scale
             * (1.0 - cfg.mutation_shrink * f64::from(g - 1) / f64::from(cfg.max_generations));
-        pop = next_generation(space, cfg, &pop, &costs, scale, rng);
+        pop = next_generation(genes, cfg, &pop, &costs, scale, rng);
         let scores = tracker.evaluate(problem, &pop)?;
         costs = costs_of(&scores);
         means.push(robust_mean(&scores));
@@ -309,13 +397,14 @@ pub fn robust_mean(scores: &[Score]) -> f64 {
 /// Elites, then each bank's reserved children, then children of tournament-selected parents
 /// from the whole population until it is full.
 fn next_generation<R: Rng>(
-    space: &Space,
+    genes: &Genes,
     cfg: &GaConfig,
     pop: &[Design],
     costs: &[f64],
     scale: f64,
     rng: &mut R,
 ) -> Vec<Design> {
+    let space = genes.space;
     let all: Vec<usize> = (0..pop.len()).collect();
     let mut next = elites(space, cfg, pop, costs);
     let quota = bank_quota(space, cfg);
@@ -329,11 +418,11 @@ fn next_generation<R: Rng>(
             if members.is_empty() || next.len() >= cfg.population {
                 break;
             }
-            next.push(child(space, cfg, pop, costs, &members, scale, rng));
+            next.push(child(genes, cfg, pop, costs, &members, scale, rng));
         }
     }
     while next.len() < cfg.population {
-        next.push(child(space, cfg, pop, costs, &all, scale, rng));
+        next.push(child(genes, cfg, pop, costs, &all, scale, rng));
     }
     next
 }
@@ -368,7 +457,7 @@ fn bank_quota(space: &Space, cfg: &GaConfig) -> usize {
 /// One child of parents drawn by tournament from `pool` (member indices): a crossover with
 /// probability `crossover_rate`, else a copy; then mutated.
 fn child<R: Rng>(
-    space: &Space,
+    genes: &Genes,
     cfg: &GaConfig,
     pop: &[Design],
     costs: &[f64],
@@ -379,11 +468,11 @@ fn child<R: Rng>(
     let a = pop[tournament(costs, pool, cfg.tournament, rng)];
     let mut child = if rng.random_bool(cfg.crossover_rate) {
         let b = pop[tournament(costs, pool, cfg.tournament, rng)];
-        crossover(space, &a, &b, rng)
+        crossover(genes, &a, &b, rng)
     } else {
         a
     };
-    mutate(space, cfg, &mut child, scale, rng);
+    mutate(genes, cfg, &mut child, scale, rng);
     child
 }
 
@@ -404,8 +493,8 @@ fn tournament<R: Rng>(costs: &[f64], pool: &[usize], k: usize, rng: &mut R) -> u
 const BLEND_ALPHA: f64 = 0.25;
 
 /// One child of parents `a` and `b`: one parent's bank, a picked or blended count, blended
-/// thresholds; repaired.
-fn crossover<R: Rng>(space: &Space, a: &Design, b: &Design, rng: &mut R) -> Design {
+/// thresholds, either parent's generator; repaired.
+fn crossover<R: Rng>(genes: &Genes, a: &Design, b: &Design, rng: &mut R) -> Design {
     let (first, other) = if rng.random_bool(0.5) { (a, b) } else { (b, a) };
     let mut child = *first;
     if first.bank == other.bank {
@@ -414,7 +503,10 @@ fn crossover<R: Rng>(space: &Space, a: &Design, b: &Design, rng: &mut R) -> Desi
     }
     child.soc_low = blend(first.soc_low, other.soc_low, rng);
     child.soc_high = blend(first.soc_high, other.soc_high, rng);
-    space.repair(&mut child);
+    if genes.has_generator_gene() && rng.random_bool(0.5) {
+        child.generator = other.generator;
+    }
+    genes.repair(&mut child);
     child
 }
 
@@ -424,11 +516,15 @@ fn blend<R: Rng>(x: f64, y: f64, rng: &mut R) -> f64 {
     x + u * (y - x)
 }
 
-/// Mutates `d` in place: maybe another bank, then count and thresholds gene by gene;
-/// repaired after each operator.
-fn mutate<R: Rng>(space: &Space, cfg: &GaConfig, d: &mut Design, scale: f64, rng: &mut R) {
+/// Mutates `d` in place: maybe another bank, maybe another generator, then count and
+/// thresholds gene by gene; repaired after each operator.
+fn mutate<R: Rng>(genes: &Genes, cfg: &GaConfig, d: &mut Design, scale: f64, rng: &mut R) {
+    let space = genes.space;
     if space.banks.len() > 1 && rng.random_bool(cfg.bank_switch) {
         switch_bank(space, d, rng);
+    }
+    if genes.has_generator_gene() && rng.random_bool(cfg.generator_switch) {
+        genes.switch_generator(d, rng);
     }
     let bb = *bounds(space, d);
     if rng.random_bool(cfg.mutation_rate) {
@@ -441,7 +537,7 @@ fn mutate<R: Rng>(space: &Space, cfg: &GaConfig, d: &mut Design, scale: f64, rng
     if rng.random_bool(cfg.mutation_rate) {
         d.soc_high += sigma * gauss(rng);
     }
-    space.repair(d);
+    genes.repair(d);
 }
 
 /// Moves `d` to another allowed bank (uniformly), repairing its count and thresholds into
@@ -488,8 +584,10 @@ pub(crate) fn gauss<R: Rng>(rng: &mut R) -> f64 {
 
 /// A uniform random design of the `i`-th allowed bank (round-robin, so every bank is
 /// represented): count uniform in its bounds, `SOC_low` uniform in its range, `SOC_high`
-/// uniform above `SOC_low + gap`.
-pub(crate) fn random_design<R: Rng>(space: &Space, i: usize, rng: &mut R) -> Design {
+/// uniform above `SOC_low + gap`; generator options in turn, bank round by bank round (no
+/// random number drawn for them).
+pub(crate) fn random_design<R: Rng>(genes: &Genes, i: usize, rng: &mut R) -> Design {
+    let space = genes.space;
     let (bank, bb) = space.banks[i % space.banks.len()];
     let banks = rng.random_range(bb.min_banks..=bb.max_banks.max(bb.min_banks));
     let soc_low = bb.soc_low_min + threshold_range(&bb) * rng.random::<f64>();
@@ -502,7 +600,10 @@ pub(crate) fn random_design<R: Rng>(space: &Space, i: usize, rng: &mut R) -> Des
         soc_high,
         generator: 0,
     };
-    space.repair(&mut d);
+    if !genes.generators.is_empty() {
+        d.generator = genes.generators[(i / space.banks.len()) % genes.generators.len()];
+    }
+    genes.repair(&mut d);
     d
 }
 

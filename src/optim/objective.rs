@@ -5,6 +5,11 @@
 //!
 //! Feasibility is the evaluation's own flag; over several cases a design is feasible when it
 //! is feasible on at least a stated share of the (weighted) cases.
+//!
+//! A case carries one generator option ([`Case::generator_id`]); a design is paired with the
+//! cases built with its generator only, so one problem can hold a vehicle's days once per
+//! generator option and GA and SA can search the generator as a gene. With every case and
+//! design on option 0 (the usual case) every design meets every case, as before.
 
 use super::{Problem, Score};
 use crate::design::Design;
@@ -28,9 +33,11 @@ impl Problem for RapsProblem<'_> {
     }
 }
 
-/// J summed over cases: `cost = Σ_c w_c·J_c(design)` (each J_c carries its own penalty when
-/// infeasible on case c), feasible when the weight of the cases it is feasible on is at least
-/// `min_feasible_share` of the total weight (1 = feasible on every case).
+/// J summed over cases: `cost = Σ_c w_c·J_c(design)` over the cases built with the design's
+/// generator (each J_c carries its own penalty when infeasible on case c), feasible when the
+/// weight of the cases it is feasible on is at least `min_feasible_share` of the weight of
+/// those cases (1 = feasible on every one). A design whose generator no case carries is an
+/// error.
 pub struct MultiCaseProblem<'a> {
     pub cases: &'a [&'a Case],
     /// One weight per case (e.g. 1/days for a mean over days, × vehicle count for a fleet).
@@ -65,23 +72,47 @@ impl Problem for MultiCaseProblem<'_> {
                 ),
             });
         }
-        let pairs: Vec<Pair> = (0..self.cases.len() as u32)
-            .flat_map(|case| designs.iter().map(move |&design| Pair { case, design }))
-            .collect();
-        let evals = self.evaluator.evaluate_multi(self.cases, &pairs)?;
-        let total: f64 = self.weights.iter().sum();
         let n = designs.len();
+        // at[c·n + j]: where design j on case c is in the batch (None: another generator).
+        let mut at: Vec<Option<usize>> = vec![None; self.cases.len() * n];
+        let mut pairs: Vec<Pair> = Vec::with_capacity(self.cases.len() * n);
+        for (c, case) in self.cases.iter().enumerate() {
+            for (j, &design) in designs.iter().enumerate() {
+                if design.generator == case.generator_id {
+                    at[c * n + j] = Some(pairs.len());
+                    pairs.push(Pair {
+                        case: c as u32,
+                        design,
+                    });
+                }
+            }
+        }
+        if let Some(j) = (0..n).find(|&j| (0..self.cases.len()).all(|c| at[c * n + j].is_none())) {
+            return Err(EvalError::BadDesign {
+                index: j,
+                problem: format!(
+                    "generator option {} is carried by none of the {} cases",
+                    designs[j].generator,
+                    self.cases.len()
+                ),
+            });
+        }
+        let evals = self.evaluator.evaluate_multi(self.cases, &pairs)?;
         Ok((0..n)
             .map(|j| {
                 let mut cost = 0.0;
                 let mut ok = 0.0;
+                let mut total_w = Vec::with_capacity(self.cases.len());
                 for (c, w) in self.weights.iter().enumerate() {
-                    let e = &evals[c * n + j];
+                    let Some(i) = at[c * n + j] else { continue };
+                    let e = &evals[i];
                     cost += w * e.costs.objective;
                     if e.feasible {
                         ok += w;
                     }
+                    total_w.push(*w);
                 }
+                let total: f64 = total_w.iter().sum();
                 Score {
                     cost,
                     feasible: ok >= self.min_feasible_share * total * (1.0 - 1e-12),

@@ -18,14 +18,19 @@
 //!   count and thresholds repaired into its bounds); with probability
 //!   [`SaConfig::count_move`] a count step of ±1..±k, `k = max(1, round(step·√τ·range))`;
 //!   Gaussian threshold steps `σ = range · max(step·√τ, min_step)`; [`Space::repair`]
-//!   after every move.
+//!   after every move. With a generator gene ([`run_with_generators`], fleet studies) a
+//!   neighbour switches to another generator option with probability
+//!   [`SaConfig::generator_switch`]; with fewer than two options no random number is drawn
+//!   for it, so single-generator runs are unchanged.
 //! - **Stop**: after [`SaConfig::max_iterations`], or when the best cost (once finite) has
 //!   not improved by more than [`SaConfig::tolerance`] for [`SaConfig::stall_iterations`]
 //!   iterations. [`Outcome::stop`] says which.
 //!
 //! Deterministic for a seed: one [`StdRng`] drawn in chain order, no threads.
 
-use super::ga::{Tracker, bounds, gauss, random_design, step_count, switch_bank, threshold_range};
+use super::ga::{
+    Genes, Tracker, bounds, gauss, random_design, step_count, switch_bank, threshold_range,
+};
 use super::{Outcome, Problem, Score, Space};
 use crate::design::Design;
 use crate::eval::EvalError;
@@ -62,6 +67,9 @@ pub struct SaConfig {
     pub count_move: f64,
     /// Probability that a neighbour switches to another allowed bank. Default 0.05.
     pub bank_switch: f64,
+    /// Probability that a neighbour switches to another generator option (only with
+    /// several, [`run_with_generators`]). Default 0.1.
+    pub generator_switch: f64,
     /// An improvement of the best by at most this ($) does not count. Default 1.
     pub tolerance: f64,
     /// Stop after this many iterations without a counted improvement. Default 60.
@@ -85,6 +93,7 @@ impl Default for SaConfig {
             min_step: 0.002,
             count_move: 0.3,
             bank_switch: 0.05,
+            generator_switch: 0.1,
             tolerance: 1.0,
             stall_iterations: 60,
             seed: 1,
@@ -133,6 +142,7 @@ impl SaConfig {
         positive(self.min_step, "minimum step")?;
         rate(self.count_move, "count move probability")?;
         rate(self.bank_switch, "bank switch probability")?;
+        rate(self.generator_switch, "generator switch probability")?;
         if !(self.tolerance >= 0.0 && self.tolerance.is_finite()) {
             return Err(format!(
                 "SA tolerance must be ≥ 0 $, got {}",
@@ -205,6 +215,11 @@ impl SaConfig {
         self.bank_switch = v;
         self
     }
+    /// Sets [`SaConfig::generator_switch`].
+    pub fn with_generator_switch(mut self, v: f64) -> Self {
+        self.generator_switch = v;
+        self
+    }
     /// Sets [`SaConfig::tolerance`] ($).
     pub fn with_tolerance(mut self, v: f64) -> Self {
         self.tolerance = v;
@@ -244,6 +259,43 @@ pub fn run_with_rng<P: Problem, R: Rng>(
     problem: &mut P,
     rng: &mut R,
 ) -> Result<Outcome, EvalError> {
+    anneal(
+        &Genes {
+            space,
+            generators: &[],
+        },
+        cfg,
+        problem,
+        rng,
+    )
+}
+
+/// [`run`] with a generator gene over `generators` (fleet-wide option numbers, see
+/// [`crate::design::Design::generator`]); `&[]` or one option is [`run`].
+///
+/// # Panics
+/// If `cfg` fails [`SaConfig::validate`] or `space` has no banks.
+pub fn run_with_generators<P: Problem>(
+    space: &Space,
+    generators: &[u32],
+    cfg: &SaConfig,
+    problem: &mut P,
+) -> Result<Outcome, EvalError> {
+    anneal(
+        &Genes { space, generators },
+        cfg,
+        problem,
+        &mut StdRng::seed_from_u64(cfg.seed),
+    )
+}
+
+fn anneal<P: Problem, R: Rng>(
+    genes: &Genes,
+    cfg: &SaConfig,
+    problem: &mut P,
+    rng: &mut R,
+) -> Result<Outcome, EvalError> {
+    let space = genes.space;
     if let Err(e) = cfg.validate() {
         panic!("invalid SaConfig: {e}");
     }
@@ -253,7 +305,7 @@ pub fn run_with_rng<P: Problem, R: Rng>(
     );
 
     let mut states: Vec<Design> = (0..cfg.chains)
-        .map(|i| random_design(space, i, rng))
+        .map(|i| random_design(genes, i, rng))
         .collect();
     let mut tracker = Tracker::default();
     let scores = tracker.evaluate(problem, &states)?;
@@ -275,7 +327,7 @@ pub fn run_with_rng<P: Problem, R: Rng>(
         let tau = temperature / t0;
         let candidates: Vec<Design> = states
             .iter()
-            .map(|d| neighbour(space, cfg, d, tau, rng))
+            .map(|d| neighbour(genes, cfg, d, tau, rng))
             .collect();
         let candidate_costs = super::ga::costs_of(&tracker.evaluate_only(problem, &candidates)?);
         for (c, (cand, cand_cost)) in candidates.iter().zip(&candidate_costs).enumerate() {
@@ -325,12 +377,17 @@ fn accept<R: Rng>(current: f64, candidate: f64, kt: f64, rng: &mut R) -> bool {
 }
 
 /// One neighbour of `d` at relative temperature `tau = T/T0`, repaired into the space.
-fn neighbour<R: Rng>(space: &Space, cfg: &SaConfig, d: &Design, tau: f64, rng: &mut R) -> Design {
+fn neighbour<R: Rng>(genes: &Genes, cfg: &SaConfig, d: &Design, tau: f64, rng: &mut R) -> Design {
+    let space = genes.space;
     let mut n = *d;
     let scale = cfg.step * tau.sqrt();
     let mut moved = false;
     if space.banks.len() > 1 && rng.random_bool(cfg.bank_switch) {
         switch_bank(space, &mut n, rng);
+        moved = true;
+    }
+    if genes.has_generator_gene() && rng.random_bool(cfg.generator_switch) {
+        genes.switch_generator(&mut n, rng);
         moved = true;
     }
     let bb = *bounds(space, &n);
@@ -343,7 +400,7 @@ fn neighbour<R: Rng>(space: &Space, cfg: &SaConfig, d: &Design, tau: f64, rng: &
         n.soc_low += sigma * gauss(rng);
         n.soc_high += sigma * gauss(rng);
     }
-    space.repair(&mut n);
+    genes.repair(&mut n);
     n
 }
 

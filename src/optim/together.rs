@@ -94,6 +94,18 @@ pub fn run_together<'a, T: Send>(
     jobs: Vec<Job<'a, T>>,
 ) -> (Vec<Result<T, EvalError>>, Rounds) {
     let mut problem = RapsProblem { case, evaluator };
+    run_together_on(&mut problem, jobs)
+}
+
+/// [`run_together`] on any problem (e.g. a [`super::MultiCaseProblem`] over a vehicle's
+/// days): every round, the batches of all runs still going in one `problem.cost` call.
+///
+/// # Panics
+/// Re-raises a panic of any job.
+pub fn run_together_on<'a, T: Send>(
+    problem: &mut dyn Problem,
+    jobs: Vec<Job<'a, T>>,
+) -> (Vec<Result<T, EvalError>>, Rounds) {
     let mut rounds = Rounds::default();
     let (tx, rx) = channel::<Msg>();
     let results = std::thread::scope(|s| {

@@ -7,6 +7,7 @@ pub mod case_study;
 pub mod csv;
 pub mod doc;
 pub mod figures;
+pub mod fleet;
 pub mod format;
 pub mod plots;
 pub mod plots_extra;

@@ -11,6 +11,8 @@
 //! - [`csv`] (the columns, rows written and read back), [`leaders`] (the best designs),
 //!   [`record`] (manifest and summary, with row counts and content hashes), [`output`]
 //!   (where a CSV may be written), [`nonfinite`] (∞ and NaN in JSON).
+//! - [`verified`]: the partial-CSV, resume, merge and output checks themselves, for any
+//!   row format (this sweep's and the fleet sweep's).
 //!
 //! A [`GridRequest`] is checked before anything runs: finite thresholds in [0, 1], a
 //! budget ≥ 0, banks named once, a sensible `n_min`, and no bank without designs.
@@ -22,6 +24,7 @@ pub mod nonfinite;
 pub mod output;
 pub mod record;
 pub mod run;
+pub mod verified;
 
 use crate::design::{BankBounds, Design, MIN_THRESHOLD_GAP};
 use crate::error::InputError;

@@ -6,18 +6,18 @@
 //! end, so no second run, resume or `--restart` can touch the files meanwhile. An
 //! interrupted sweep resumes from the manifest once the partial file proves to be what it
 //! wrote (hash of its first `bytes`; rows of an unfinished chunk after them are dropped);
-//! a finished one is renamed to `OUT` with a [`Summary`] (`OUT.summary.json`).
+//! a finished one is renamed to `OUT` with a [`Summary`] (`OUT.summary.json`). The file
+//! handling is [`super::verified`]'s, which the fleet sweep shares.
 
 use super::csv::{self as sweep_csv, COLUMNS};
-use super::record::{self, CycleInfo, FORMAT, MANIFEST_KIND, Part, SUMMARY_KIND, hex};
+use super::record::{CycleInfo, FORMAT, MANIFEST_KIND, Part, SUMMARY_KIND};
+use super::verified::{OpenSpec, Partial, Tracked};
 use super::{Grid, Shard, SweepError};
 use crate::design::Design;
 use crate::eval::{EvalError, Evaluator};
-use crate::fsio::{FsError, OutputLock, with_suffix, write_atomic};
+use crate::fsio::{FsError, with_suffix};
 use crate::progress::Progress;
 use crate::sim::{Case, Evaluation};
-use std::fs::{File, OpenOptions};
-use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
 pub use super::leaders::{Leaders, Ranked};
@@ -171,45 +171,60 @@ pub struct CsvSpec {
     pub top_k: usize,
 }
 
-/// How [`CsvSink::open`] found the output.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Opened {
-    /// A new sweep (a fresh partial file).
-    Fresh,
-    /// An interrupted sweep, resumed at design `from`; `dropped_bytes` of an unfinished
-    /// chunk after the last checkpoint were cut off.
-    Resumed { from: u64, dropped_bytes: u64 },
+pub use super::verified::Opened;
+
+/// Streams rows to `OUT.partial` and keeps the manifest current (through the shared
+/// [`Partial`] machinery).
+pub struct CsvSink {
+    pub manifest: Manifest,
+    csv: Partial,
+    total: u64,
 }
 
-/// Streams rows to `OUT.partial` and keeps the manifest current.
-pub struct CsvSink {
-    out: PathBuf,
-    file: BufWriter<File>,
-    pub manifest: Manifest,
-    hasher: blake3::Hasher,
-    total: u64,
-    _lock: OutputLock,
+impl Tracked for Manifest {
+    fn span(&self) -> (u64, u64, u64) {
+        (self.start, self.next, self.end)
+    }
+    fn written(&self) -> (u64, &str) {
+        (self.bytes, &self.hash)
+    }
+    fn advance(&mut self, indices: u64, rows: u64, bytes: u64, hash: String) {
+        self.next += indices;
+        self.rows += rows;
+        self.bytes += bytes;
+        self.hash = hash;
+    }
+    fn parts_mut(&mut self) -> &mut Vec<Part> {
+        &mut self.parts
+    }
 }
 
 impl CsvSink {
     /// Opens a sweep at `out`: takes its lock, checks that `out` may be written, then resumes
     /// a matching interrupted sweep (unless `restart`) or starts a new one.
     pub fn open(out: &Path, spec: CsvSpec, restart: bool) -> Result<(CsvSink, Opened)> {
-        let lock = OutputLock::acquire(out)?;
-        // Temporaries of a run that was killed (only this run can be writing them now).
-        for p in [out.to_path_buf(), manifest_path(out), summary_path(out)] {
-            crate::fsio::clean_stale(&p)?;
-        }
-        super::output::check_csv_out(out)?;
-        let part = partial_path(out);
         let man = manifest_path(out);
-        if !restart && man.exists() {
-            let m = Manifest::load(&man).map_err(|e| {
-                SweepError::Refused(format!(
-                    "{e}; pass --restart to discard the unfinished sweep at {}",
-                    part.display()
-                ))
-            })?;
+        let fresh = Manifest {
+            kind: MANIFEST_KIND.into(),
+            format: FORMAT,
+            fingerprint: spec.fingerprint.clone(),
+            shard: spec.shard,
+            start: spec.range.start,
+            end: spec.range.end,
+            next: spec.range.start,
+            bytes: 0,
+            rows: 0,
+            hash: String::new(),
+            leaders: spec
+                .cycles
+                .iter()
+                .map(|_| Leaders::new(spec.top_k))
+                .collect(),
+            cycles: spec.cycles.clone(),
+            bank_names: spec.bank_names.clone(),
+            parts: Vec::new(),
+        };
+        let same = |m: &Manifest| -> Result<()> {
             // Labels, not sources: the same file may be reached by another path.
             let names =
                 |c: &[CycleInfo]| -> Vec<String> { c.iter().map(|c| c.name.clone()).collect() };
@@ -229,135 +244,23 @@ impl CsvSink {
                     m.end
                 )));
             }
-            if part.exists() {
-                return Self::resume(out, m, spec.total, lock);
-            }
-            if m.next != m.start {
-                return Err(SweepError::data(
-                    &part,
-                    format!(
-                        "missing, but its manifest {} records designs {}..{} in it; pass --restart to start the sweep again",
-                        man.display(),
-                        m.start,
-                        m.next
-                    ),
-                ));
-            }
-        } else if !restart && part.exists() {
-            return Err(SweepError::Refused(format!(
-                "{} exists without its manifest {}: raps did not write it, or it was interrupted before its first checkpoint; pass --restart to discard it",
-                part.display(),
-                man.display()
-            )));
-        }
-        Self::start(out, spec, lock)
-    }
-
-    fn start(out: &Path, spec: CsvSpec, lock: OutputLock) -> Result<(CsvSink, Opened)> {
-        let part = partial_path(out);
-        let header = sweep_csv::header_bytes();
-        let mut hasher = blake3::Hasher::new();
-        hasher.update(&header);
-        let manifest = Manifest {
-            kind: MANIFEST_KIND.into(),
-            format: FORMAT,
-            fingerprint: spec.fingerprint,
-            shard: spec.shard,
-            start: spec.range.start,
-            end: spec.range.end,
-            next: spec.range.start,
-            bytes: header.len() as u64,
-            rows: 0,
-            hash: hex(&hasher),
-            leaders: spec
-                .cycles
-                .iter()
-                .map(|_| Leaders::new(spec.top_k))
-                .collect(),
-            cycles: spec.cycles,
-            bank_names: spec.bank_names,
-            parts: Vec::new(),
+            Ok(())
         };
-        // The manifest first: a partial file never exists without one.
-        let man = manifest_path(out);
-        write_atomic(&man, manifest_json(&manifest).as_bytes())?;
-        let created = (|| -> Result<BufWriter<File>, FsError> {
-            let mut f = File::create(&part).map_err(|e| FsError::new("creating", &part, e))?;
-            f.write_all(&header)
-                .map_err(|e| FsError::new("writing", &part, e))?;
-            f.sync_data()
-                .map_err(|e| FsError::new("syncing", &part, e))?;
-            Ok(BufWriter::with_capacity(1 << 20, f))
-        })();
-        let file = match created {
-            Ok(f) => f,
-            Err(e) => {
-                let _ = std::fs::remove_file(&part);
-                let _ = std::fs::remove_file(&man);
-                return Err(e.into());
-            }
-        };
+        let (csv, manifest, opened) = Partial::open(OpenSpec {
+            out,
+            restart,
+            header: sweep_csv::header_bytes(),
+            columns: COLUMNS.len(),
+            fresh,
+            load: &|p: &Path| Manifest::load(p),
+            same: &same,
+            check_out: &super::output::check_csv_out,
+            what: "designs",
+        })?;
         let sink = CsvSink {
-            out: out.to_path_buf(),
-            file,
             manifest,
-            hasher,
+            csv,
             total: spec.total,
-            _lock: lock,
-        };
-        Ok((sink, Opened::Fresh))
-    }
-
-    fn resume(out: &Path, m: Manifest, total: u64, lock: OutputLock) -> Result<(CsvSink, Opened)> {
-        let part = partial_path(out);
-        let man = manifest_path(out);
-        let restart = "pass --restart to start the sweep again";
-        let len = std::fs::metadata(&part)
-            .map_err(|e| FsError::new("reading", &part, e))?
-            .len();
-        if len < m.bytes {
-            return Err(SweepError::data(
-                &part,
-                format!(
-                    "shorter ({len} bytes) than its manifest {} records ({} bytes): it was damaged or replaced; {restart}",
-                    man.display(),
-                    m.bytes
-                ),
-            ));
-        }
-        let (hasher, _) = record::hash_file(&part, Some(m.bytes))?;
-        if hex(&hasher) != m.hash {
-            return Err(SweepError::data(
-                &part,
-                format!(
-                    "its first {} bytes do not match the hash in its manifest {}: it was edited since raps wrote it; {restart}",
-                    m.bytes,
-                    man.display()
-                ),
-            ));
-        }
-        check_tail(&part, &m, len, restart)?;
-        let f = OpenOptions::new()
-            .write(true)
-            .open(&part)
-            .map_err(|e| FsError::new("opening", &part, e))?;
-        // Rows written after the last checkpoint (an interrupted chunk) are dropped.
-        f.set_len(m.bytes)
-            .map_err(|e| FsError::new("truncating", &part, e))?;
-        let mut file = BufWriter::with_capacity(1 << 20, f);
-        file.seek(std::io::SeekFrom::End(0))
-            .map_err(|e| FsError::new("seeking in", &part, e))?;
-        let opened = Opened::Resumed {
-            from: m.next,
-            dropped_bytes: len - m.bytes,
-        };
-        let sink = CsvSink {
-            out: out.to_path_buf(),
-            file,
-            manifest: m,
-            hasher,
-            total,
-            _lock: lock,
         };
         Ok((sink, opened))
     }
@@ -366,68 +269,22 @@ impl CsvSink {
     /// on another backend than the part before it (float32 and float64 rows in one file) is
     /// refused unless `allow_mixed`.
     pub fn begin(&mut self, backend: &str, device: &str, allow_mixed: bool) -> Result<()> {
-        let next = self.manifest.next;
-        match self.manifest.parts.last_mut() {
-            Some(p) if p.backend == backend && (backend != "gpu" || p.device == device) => {
-                p.device = device.to_string();
-                return Ok(());
-            }
-            Some(p) if !allow_mixed => {
-                return Err(SweepError::Refused(format!(
-                    "{} was started on the {} backend ({}), not {backend} ({device}): float32 (GPU) and float64 (CPU) rows would be mixed in one file; resume with --backend {}, pass --allow-mixed-backends to mix them (the summary records which designs each produced), or --restart",
-                    partial_path(&self.out).display(),
-                    p.backend,
-                    p.device,
-                    p.backend
-                )));
-            }
-            _ => {}
-        }
-        self.manifest.parts.push(Part {
-            start: next,
-            end: next,
-            backend: backend.into(),
-            device: device.into(),
-        });
-        self.checkpoint()
+        self.csv
+            .begin(&mut self.manifest, backend, device, allow_mixed)
     }
 
     /// Gives up a sweep that has not evaluated a design yet (e.g. no evaluator could be
     /// opened): a partial file this run created is removed with its manifest, so nothing
     /// is left behind; one with rows is kept for a resume.
     pub fn discard_if_empty(self) {
-        if self.manifest.rows == 0 && self.manifest.next == self.manifest.start {
-            let _ = std::fs::remove_file(partial_path(&self.out));
-            let _ = std::fs::remove_file(manifest_path(&self.out));
-        }
-    }
-
-    fn checkpoint(&mut self) -> Result<()> {
-        let part = partial_path(&self.out);
-        self.file
-            .flush()
-            .map_err(|e| FsError::new("writing", &part, e))?;
-        self.file
-            .get_ref()
-            .sync_data()
-            .map_err(|e| FsError::new("syncing", &part, e))?;
-        Ok(write_atomic(
-            &manifest_path(&self.out),
-            manifest_json(&self.manifest).as_bytes(),
-        )?)
+        let rows = self.manifest.rows;
+        self.csv.discard_if_empty(&self.manifest, rows);
     }
 
     /// Finishes: writes the summary, renames the partial CSV to OUT, removes the manifest,
     /// and releases the lock.
-    pub fn finish(mut self, elapsed_s: f64) -> Result<Summary> {
-        self.checkpoint()?;
+    pub fn finish(self, elapsed_s: f64) -> Result<Summary> {
         let m = self.manifest.clone();
-        if m.next != m.end {
-            return Err(SweepError::Refused(format!(
-                "sweep not finished: next index {} of {}",
-                m.next, m.end
-            )));
-        }
         let backends: std::collections::BTreeSet<&str> =
             m.parts.iter().map(|p| p.backend.as_str()).collect();
         let summary = Summary {
@@ -452,64 +309,9 @@ impl CsvSink {
             },
             leaders: m.leaders.clone(),
         };
-        let part = partial_path(&self.out);
-        let out = self.out.clone();
-        write_atomic(&summary_path(&out), summary.to_json().as_bytes())?;
-        std::fs::rename(&part, &out)
-            .map_err(|e| FsError::new(format!("renaming {} to", part.display()), &out, e))?;
-        crate::fsio::sync_dir(crate::fsio::parent_dir(&out))?;
-        std::fs::remove_file(manifest_path(&out))
-            .map_err(|e| FsError::new("removing", manifest_path(&out), e))?;
+        self.csv.finish(&self.manifest, &summary.to_json())?;
         Ok(summary)
     }
-}
-
-fn manifest_json(m: &Manifest) -> String {
-    serde_json::to_string(m).expect("a manifest serialises")
-}
-
-/// Rows after the last checkpoint (`len` > `m.bytes`) may only be the start of the chunk
-/// that was being written: designs from `m.next` on, each row complete but perhaps the last.
-fn check_tail(part: &Path, m: &Manifest, len: u64, restart: &str) -> Result<()> {
-    if len == m.bytes {
-        return Ok(());
-    }
-    use std::io::{Read, SeekFrom};
-    let mut f = File::open(part).map_err(|e| FsError::new("opening", part, e))?;
-    f.seek(SeekFrom::Start(m.bytes))
-        .map_err(|e| FsError::new("seeking in", part, e))?;
-    let mut tail = Vec::new();
-    f.take(len - m.bytes)
-        .read_to_end(&mut tail)
-        .map_err(|e| FsError::new("reading", part, e))?;
-    let mut r = ::csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .from_reader(&tail[..]);
-    let records: Vec<_> = r.records().collect();
-    // Without a final newline, the last record is the one the interruption cut off.
-    let cut = !tail.ends_with(b"\n");
-    for (i, rec) in records.iter().enumerate() {
-        if cut && i + 1 == records.len() {
-            break;
-        }
-        let ok = rec.as_ref().is_ok_and(|r| {
-            r.len() == COLUMNS.len()
-                && r.get(0)
-                    .and_then(|s| s.parse::<u64>().ok())
-                    .is_some_and(|i| (m.next..m.end).contains(&i))
-        });
-        if !ok {
-            return Err(SweepError::data(
-                part,
-                format!(
-                    "after the last checkpoint ({} bytes) it holds rows that raps did not write there (expected rows of designs {}..{}): it was edited or appended to; {restart}",
-                    m.bytes, m.next, m.end
-                ),
-            ));
-        }
-    }
-    Ok(())
 }
 
 impl Sink for CsvSink {
@@ -521,7 +323,7 @@ impl Sink for CsvSink {
             )));
         }
         let mut w = sweep_csv::writer(Vec::with_capacity(designs.len() * evals.len() * 256));
-        let part = partial_path(&self.out);
+        let part = partial_path(self.csv.out());
         for (j, d) in designs.iter().enumerate() {
             let index = first + j as u64;
             for (c, ev) in evals.iter().enumerate() {
@@ -539,24 +341,11 @@ impl Sink for CsvSink {
         let buf = w
             .into_inner()
             .map_err(|e| FsError::new("formatting rows of", &part, e.into_error()))?;
-        self.file
-            .write_all(&buf)
-            .map_err(|e| FsError::new("writing", &part, e))?;
-        self.hasher.update(&buf);
-        self.manifest.bytes += buf.len() as u64;
-        self.manifest.rows += (designs.len() * evals.len()) as u64;
-        self.manifest.next = first + designs.len() as u64;
-        self.manifest.hash = hex(&self.hasher);
-        if let Some(p) = self.manifest.parts.last_mut() {
-            p.end = self.manifest.next;
-        } else {
-            self.manifest.parts.push(Part {
-                start: first,
-                end: self.manifest.next,
-                backend: "unknown".into(),
-                device: "not recorded".into(),
-            });
-        }
-        self.checkpoint()
+        self.csv.append(
+            &mut self.manifest,
+            designs.len() as u64,
+            (designs.len() * evals.len()) as u64,
+            &buf,
+        )
     }
 }

@@ -9,6 +9,8 @@
 //! - [`heatmap`]: a value over the (SOC_low, SOC_high) grid with plotters' viridis colormap,
 //!   infeasible and impossible cells told apart ([`heat_map`]);
 //! - [`bars`]: grouped horizontal bars in panels ([`bar_panels`]), the report's headline;
+//! - [`scatter`], [`histogram`]: points in groups sized by weight, and binned counts
+//!   (the fleet report's idle-share scatter and payback histogram);
 //! - [`axes`] (ticks, labels, style), `geometry` (clipping, thinning) and `legend`
 //!   (legends beside the data, never on it) are shared by all.
 //!
@@ -26,7 +28,9 @@ pub mod bars;
 pub mod day;
 mod geometry;
 pub mod heatmap;
+pub mod histogram;
 mod legend;
+pub mod scatter;
 pub mod xy;
 
 use plotters::coord::Shift;

@@ -1,0 +1,199 @@
+//! `raps fleet run MANIFEST --out DIR`: the fleet analyses and their report.
+//!
+//! Before any computation it checks that `--out` may receive a report (absent, empty, or an
+//! earlier fleet report, replaced atomically), the manifest, every flag and the grid for
+//! every vehicle; then it locks `--out`, reads every day (a bad log fails here), evaluates
+//! (or reads a merged `raps fleet sweep`), analyses and writes the report.
+
+use super::super::progress::Bar;
+use super::super::{BackendArg, evaluator, print_notices};
+use crate::fleet::analysis::refine::RefineConfig;
+use crate::fleet::analysis::{self, AnalysisConfig, Evaluate, FleetStudy, Source};
+use crate::fleet::designs::FleetDesigns;
+use crate::fleet::engine::EngineConfig;
+use crate::fleet::{Fleet, survey};
+use crate::fsio::OutputLock;
+use crate::sweep::GridRequest;
+use anyhow::Result;
+use clap::Args;
+use std::path::PathBuf;
+
+/// The fleet grid (the case study's by default).
+#[derive(Debug, Clone, Args)]
+pub struct GridArgs {
+    /// Banks (repeatable, each once; default the whole catalogue).
+    #[arg(long = "bank", id = "bank", value_name = "NAME")]
+    pub banks: Vec<String>,
+    /// Threshold step of the grid (the study's default).
+    #[arg(long, default_value_t = 0.02, allow_negative_numbers = true)]
+    pub soc_step: f64,
+    /// Battery budget that sets each bank's largest count, $ (tax included).
+    #[arg(long, default_value_t = 5000.0, allow_negative_numbers = true)]
+    pub battery_budget: f64,
+    /// Largest bank count of every bank (instead of the battery budget's).
+    #[arg(long)]
+    pub banks_max: Option<u32>,
+}
+
+impl GridArgs {
+    pub fn request(&self) -> GridRequest {
+        GridRequest {
+            banks: self.banks.clone(),
+            soc_step: self.soc_step,
+            battery_budget_usd: self.battery_budget,
+            banks_max: self.banks_max,
+            ..GridRequest::default()
+        }
+    }
+}
+
+/// How the evaluation runs.
+#[derive(Debug, Clone, Args)]
+pub struct EvalArgs {
+    /// Evaluator backend.
+    #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
+    pub backend: BackendArg,
+    /// CPU threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Days turned into cases at a time (their step tables are in memory together).
+    #[arg(long, default_value_t = 16)]
+    pub days_per_call: usize,
+    /// Most (day, design) pairs per evaluator call.
+    #[arg(long, default_value_t = 65_536)]
+    pub pairs_per_call: usize,
+}
+
+impl EvalArgs {
+    pub fn engine(&self) -> EngineConfig {
+        EngineConfig {
+            days_per_call: self.days_per_call,
+            pairs_per_call: self.pairs_per_call,
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The fleet manifest (TOML; fleets/README.md).
+    pub manifest: PathBuf,
+    /// Report folder (report.md, report.html, figures/, params.json, CSVs). It must be new,
+    /// empty, or an earlier fleet report, which is replaced atomically.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Analyse the rows of a finished `raps fleet sweep` (merged, or a single whole-fleet
+    /// shard) of the same manifest and grid instead of evaluating.
+    #[arg(long, value_name = "FILE.csv")]
+    pub sweep: Option<PathBuf>,
+    /// Share of a vehicle's days a design must be feasible on, in (0, 1].
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub feasible_share: f64,
+    /// Capex–saving options per vehicle for the budget plan (1 to 255).
+    #[arg(long, default_value_t = 6)]
+    pub options: usize,
+    /// Capital budget, $ (default: the manifest's `capital_budget_usd`).
+    #[arg(long, value_name = "USD", allow_negative_numbers = true)]
+    pub budget: Option<f64>,
+    /// Refine each vehicle's optimum by GA and SA over all its days (holds one vehicle's
+    /// days in memory at a time).
+    #[arg(long)]
+    pub refine: bool,
+    /// Seed of GA and SA.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub grid: GridArgs,
+    #[command(flatten)]
+    pub eval: EvalArgs,
+}
+
+impl RunArgs {
+    pub fn config(&self) -> AnalysisConfig {
+        AnalysisConfig {
+            grid: self.grid.request(),
+            feasible_share: self.feasible_share,
+            options: self.options,
+            refine: self.refine.then(|| {
+                let d = RefineConfig::default();
+                RefineConfig {
+                    ga: d.ga.with_seed(self.seed),
+                    sa: d.sa.with_seed(self.seed),
+                }
+            }),
+            refined: self.refine,
+            budget_usd: self.budget,
+            engine: self.eval.engine(),
+        }
+    }
+}
+
+pub fn run(a: &RunArgs) -> Result<()> {
+    crate::report::fleet::check_out(&a.out)?;
+    let fleet = Fleet::load(&a.manifest)?;
+    let cfg = a.config();
+    cfg.check()?;
+    if a.refine && a.sweep.is_some() {
+        anyhow::bail!("--refine evaluates designs: it cannot run on a --sweep file");
+    }
+    let designs = FleetDesigns::new(&fleet, &cfg.grid)?;
+    let _lock = OutputLock::acquire(&a.out)?;
+    for note in crate::fsio::clean_stale(&a.out)? {
+        eprintln!("note: {note}");
+    }
+    crate::report::fleet::check_out(&a.out)?;
+    let mut bar = Bar::new("design-days");
+    let survey = survey::survey(&fleet, &mut bar)?;
+    bar.finish();
+    eprintln!(
+        "{}: {} vehicle entries ({} vehicles), {} days; grid of {} designs",
+        fleet.file,
+        fleet.vehicles.len(),
+        fleet.weighted_vehicles(),
+        survey.days,
+        designs.grid.total
+    );
+    let study = match &a.sweep {
+        Some(p) => {
+            let mut src = crate::fleet::sweep::SweepSource::open(p, &fleet, &survey, &cfg.grid)?;
+            analyse(&fleet, &survey, &cfg, &mut src, &mut bar)?
+        }
+        None => {
+            let mut ev = evaluator(a.eval.backend, a.eval.threads)?;
+            let mut src = Evaluate {
+                evaluator: ev.as_mut(),
+                cfg: cfg.engine,
+            };
+            let s = analyse(&fleet, &survey, &cfg, &mut src, &mut bar)?;
+            print_notices(ev.as_mut());
+            s
+        }
+    };
+    let generated = format!(
+        "Generated by raps {} from `{}` on {} in {:.1} s: {} design-days, {:.3e} design-steps/s of evaluation.",
+        env!("CARGO_PKG_VERSION"),
+        a.manifest.display(),
+        study.source,
+        study.seconds,
+        study.stats.pairs,
+        study.stats.design_steps as f64 / study.stats.eval_seconds.max(1e-9)
+    );
+    crate::report::fleet::write(&study, &generated, &a.out)?;
+    eprintln!("{generated}");
+    if let crate::report::doc::Block::Callout(t) = crate::report::fleet::verdict::verdict(&study) {
+        println!("{}", t.lines().next().unwrap_or("").replace("**", ""));
+    }
+    println!("wrote {}/report.md and report.html", a.out.display());
+    Ok(())
+}
+
+fn analyse(
+    fleet: &Fleet,
+    survey: &survey::Survey,
+    cfg: &AnalysisConfig,
+    src: &mut dyn Source,
+    bar: &mut Bar,
+) -> Result<FleetStudy> {
+    let s = analysis::run(fleet, survey, cfg, src, bar)?;
+    bar.finish();
+    Ok(s)
+}

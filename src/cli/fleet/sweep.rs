@@ -1,0 +1,162 @@
+//! `raps fleet sweep MANIFEST --out FILE.csv [--shard K/N]` and `raps fleet merge --out
+//! FILE.csv SHARDS…`: the fleet's (vehicle, day, generator, design) evaluations to CSV, for
+//! many machines ([`crate::fleet::sweep`]). `--out` is checked before any computation; a
+//! shard that was interrupted resumes when the same command runs again.
+
+use super::super::progress::Bar;
+use super::super::{evaluator, print_notices};
+use super::run::{EvalArgs, GridArgs};
+use crate::fleet::designs::FleetDesigns;
+use crate::fleet::sweep::{self, check_out};
+use crate::fleet::{Fleet, survey};
+use crate::sweep::Shard;
+use crate::sweep::run::{partial_path, summary_path};
+use crate::sweep::verified::Opened;
+use anyhow::Result;
+use clap::Args;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The fleet manifest (TOML).
+    pub manifest: PathBuf,
+    /// Output CSV (columns in docs/fleet.md), with FILE.csv.summary.json; FILE.csv.partial
+    /// and its manifest while running. A new path or an earlier fleet sweep's CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: PathBuf,
+    /// Evaluate only shard K of N (0 ≤ K < N): a contiguous range of the (vehicle, day,
+    /// generator, design) index.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Discard an unfinished sweep at --out instead of resuming it.
+    #[arg(long)]
+    pub restart: bool,
+    /// Allow resuming on another backend than the one that started the file.
+    #[arg(long)]
+    pub allow_mixed_backends: bool,
+    /// Stop after this many evaluator calls, keeping the partial file (for tests of resume).
+    #[arg(long, hide = true)]
+    pub stop_after_calls: Option<u64>,
+    #[command(flatten)]
+    pub grid: GridArgs,
+    #[command(flatten)]
+    pub eval: EvalArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Merged CSV (a new path or an earlier merge).
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: PathBuf,
+    /// Finished shard CSVs (each with its .summary.json).
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+}
+
+pub fn sweep(a: &SweepArgs) -> Result<()> {
+    check_out(&a.out)?;
+    let fleet = Fleet::load(&a.manifest)?;
+    let request = a.grid.request();
+    request.check()?;
+    let engine = a.eval.engine();
+    crate::fleet::analysis::AnalysisConfig {
+        grid: request.clone(),
+        engine,
+        ..Default::default()
+    }
+    .check()?;
+    let shard = a
+        .shard
+        .as_deref()
+        .map(Shard::parse)
+        .transpose()?
+        .unwrap_or(Shard::WHOLE);
+    let designs = FleetDesigns::new(&fleet, &request)?;
+    let mut bar = Bar::new("design-days");
+    let survey = survey::survey(&fleet, &mut bar)?;
+    bar.finish();
+    let (mut sink, opened) = sweep::open(&a.out, &fleet, &survey, &designs, shard, a.restart)?;
+    sink.stop_after_calls = a.stop_after_calls;
+    let m = &sink.manifest;
+    eprintln!(
+        "fleet sweep: {} vehicle entries, {} days, grid of {} designs: {} indices; shard {}/{}: {}..{}",
+        fleet.vehicles.len(),
+        survey.days,
+        designs.grid.total,
+        sweep_total(&sink),
+        shard.k,
+        shard.n,
+        m.start,
+        m.end
+    );
+    if let Opened::Resumed {
+        from,
+        dropped_bytes,
+    } = opened
+    {
+        eprintln!(
+            "resuming {} at index {from}{}",
+            a.out.display(),
+            if dropped_bytes > 0 {
+                format!(" ({dropped_bytes} bytes of an unfinished call dropped)")
+            } else {
+                String::new()
+            }
+        );
+    }
+    let mut ev = match evaluator(a.eval.backend, a.eval.threads) {
+        Ok(e) => e,
+        Err(e) => {
+            sink.discard_if_empty();
+            return Err(e);
+        }
+    };
+    sink.begin(ev.kind(), &ev.describe(), a.allow_mixed_backends)?;
+    let started = Instant::now();
+    let (start, next, end) = (sink.manifest.start, sink.manifest.next, sink.manifest.end);
+    crate::progress::Progress::stage(&mut bar, "evaluating", Some(end - start));
+    bar.set_position(next - start);
+    let stats = sink
+        .run(&fleet, &designs, ev.as_mut(), &engine, &mut bar)
+        .map_err(|e| {
+            anyhow::anyhow!(
+                "{e}; the rows finished so far are kept in {}: run the same command again to resume",
+                partial_path(&a.out).display()
+            )
+        })?;
+    bar.finish();
+    print_notices(ev.as_mut());
+    let s = sink.finish(started.elapsed().as_secs_f64())?;
+    let secs = started.elapsed().as_secs_f64().max(1e-9);
+    eprintln!(
+        "{} design-days in {secs:.1} s: {:.0} design-days/s, {:.3e} design-steps/s ({})",
+        stats.pairs,
+        stats.pairs as f64 / secs,
+        stats.design_steps as f64 / secs,
+        ev.describe()
+    );
+    eprintln!(
+        "wrote {} ({} rows) and {}",
+        a.out.display(),
+        s.rows,
+        summary_path(&a.out).display()
+    );
+    Ok(())
+}
+
+fn sweep_total(sink: &sweep::FleetSink) -> u64 {
+    crate::fleet::sweep_record::layout_of(&sink.manifest.vehicles).total
+}
+
+pub fn merge(a: &MergeArgs) -> Result<()> {
+    let inputs: Vec<&std::path::Path> = a.shards.iter().map(|p| p.as_path()).collect();
+    let s = sweep::merge(&inputs, &a.out)?;
+    eprintln!(
+        "merged {} shards ({} rows) into {}",
+        inputs.len(),
+        s.rows,
+        a.out.display()
+    );
+    Ok(())
+}

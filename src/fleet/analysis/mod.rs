@@ -1,0 +1,472 @@
+//! The fleet analyses over bulk multi-case evaluation ([`run`] → [`FleetStudy`]):
+//!
+//! 1. **Per-vehicle optimum** ([`vehicle`]): every design of the fleet grid within the
+//!    vehicle's bounds, with every generator option it offers, on every one of its days; the
+//!    design with the lowest mean J that is feasible on the stated share of days. Optionally
+//!    refined by GA and SA ([`refine`]).
+//! 2. **Fleet-standard design** ([`standard`]): the pack that saves the fleet the most when
+//!    fitted wherever it pays, and what standardising costs against the per-vehicle optima.
+//! 3. **Fleet totals** ([`totals`]): fuel, CO₂, capex, savings and paybacks for the
+//!    per-vehicle optima, the standard design and the plan under the budget.
+//! 4. **Retrofit order under the budget** ([`knapsack`]): which vehicles first, and the
+//!    saving-vs-capex curve.
+//! 5. **Break-even fuel price** of each vehicle's optimum ([`vehicle::break_even`]).
+//!
+//! Evaluations come from a [`Source`]: the engine on an evaluator ([`Evaluate`]), or the
+//! rows of a merged fleet sweep ([`crate::fleet::sweep::SweepSource`]). Days are streamed
+//! and each vehicle's sums are dropped once it is complete ([`acc`]).
+
+pub mod acc;
+pub mod knapsack;
+pub mod refine;
+pub mod standard;
+pub mod totals;
+pub mod vehicle;
+
+use super::designs::{DesignSet, FleetDesigns, Single};
+use super::engine::{self, Consumer, EngineConfig, EngineStats, Layout};
+use super::survey::Survey;
+use super::{Fleet, FleetError};
+use crate::error::InputError;
+use crate::eval::Evaluator;
+use crate::progress::Progress;
+use crate::sweep::GridRequest;
+use serde::Serialize;
+use standard::Standard;
+use std::time::Instant;
+use vehicle::VehicleResult;
+
+/// What the analyses run with.
+#[derive(Debug, Clone, Serialize)]
+pub struct AnalysisConfig {
+    /// The fleet grid (the study's by default: 0.02 SOC steps, a $5000 battery budget).
+    pub grid: GridRequest,
+    /// Share of a vehicle's days a design must be feasible on, in (0, 1].
+    pub feasible_share: f64,
+    /// Capex–saving options per vehicle for the knapsack.
+    pub options: usize,
+    /// Refine each optimum with GA and SA.
+    #[serde(skip)]
+    pub refine: Option<refine::RefineConfig>,
+    pub refined: bool,
+    /// The capital budget, $, replacing the manifest's.
+    pub budget_usd: Option<f64>,
+    pub engine: EngineConfig,
+}
+
+impl Default for AnalysisConfig {
+    fn default() -> Self {
+        AnalysisConfig {
+            grid: GridRequest::default(),
+            feasible_share: 1.0,
+            options: 6,
+            refine: None,
+            refined: false,
+            budget_usd: None,
+            engine: EngineConfig::default(),
+        }
+    }
+}
+
+impl AnalysisConfig {
+    /// Checks the settings; an error names the flag.
+    pub fn check(&self) -> Result<(), InputError> {
+        self.grid.check()?;
+        let s = self.feasible_share;
+        if !(s.is_finite() && s > 0.0 && s <= 1.0) {
+            return Err(InputError::value(
+                "--feasible-share",
+                format!("expected a share in (0, 1], found {s}"),
+            ));
+        }
+        if !(1..=255).contains(&self.options) {
+            return Err(InputError::value(
+                "--options",
+                format!(
+                    "expected 1 to 255 options per vehicle, found {}",
+                    self.options
+                ),
+            ));
+        }
+        if let Some(b) = self.budget_usd
+            && !(b.is_finite() && (0.0..=1e12).contains(&b))
+        {
+            return Err(InputError::value(
+                "--budget",
+                format!("expected a budget in [0, 1e12] $, found {b}"),
+            ));
+        }
+        if self.engine.days_per_call == 0 || self.engine.days_per_call > 4096 {
+            return Err(InputError::value(
+                "--days-per-call",
+                format!("expected 1 to 4096, found {}", self.engine.days_per_call),
+            ));
+        }
+        if self.engine.pairs_per_call == 0 || self.engine.pairs_per_call > 1 << 26 {
+            return Err(InputError::value(
+                "--pairs-per-call",
+                format!(
+                    "expected 1 to {}, found {}",
+                    1u64 << 26,
+                    self.engine.pairs_per_call
+                ),
+            ));
+        }
+        if let Some(r) = &self.refine {
+            r.ga.validate()
+                .map_err(|e| InputError::value("--refine", e))?;
+            r.sa.validate()
+                .map_err(|e| InputError::value("--refine", e))?;
+        }
+        Ok(())
+    }
+}
+
+/// Where evaluations come from.
+pub trait Source {
+    /// What evaluates (backend and device, or the sweep file).
+    fn describe(&self) -> String;
+    /// Gives `consumer` every outcome of `designs` on every day, in `layout`'s order.
+    fn pass(
+        &mut self,
+        fleet: &Fleet,
+        designs: &dyn DesignSet,
+        layout: &Layout,
+        consumer: &mut dyn Consumer,
+        progress: &mut dyn Progress,
+    ) -> Result<EngineStats, FleetError>;
+    /// The evaluator, for the refinement (none for a sweep file).
+    fn evaluator(&mut self) -> Option<&mut dyn Evaluator> {
+        None
+    }
+}
+
+/// Evaluations by the engine on an evaluator.
+pub struct Evaluate<'a> {
+    pub evaluator: &'a mut dyn Evaluator,
+    pub cfg: EngineConfig,
+}
+
+impl Source for Evaluate<'_> {
+    fn describe(&self) -> String {
+        format!("{} ({})", self.evaluator.kind(), self.evaluator.describe())
+    }
+
+    fn pass(
+        &mut self,
+        fleet: &Fleet,
+        designs: &dyn DesignSet,
+        layout: &Layout,
+        consumer: &mut dyn Consumer,
+        progress: &mut dyn Progress,
+    ) -> Result<EngineStats, FleetError> {
+        engine::run(
+            fleet,
+            designs,
+            layout,
+            0..layout.total,
+            self.evaluator,
+            &self.cfg,
+            consumer,
+            progress,
+        )
+    }
+
+    fn evaluator(&mut self) -> Option<&mut dyn Evaluator> {
+        Some(&mut *self.evaluator)
+    }
+}
+
+/// The fleet standard's J over (SOC_low, SOC_high) at its bank and count.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Landscape {
+    pub bank: String,
+    pub banks: u32,
+    pub soc_low: Vec<f64>,
+    pub soc_high: Vec<f64>,
+    /// `cells[j][i]` at (`soc_low[i]`, `soc_high[j]`): fleet J, $ (None: not a design;
+    /// `Some(None)`: feasible on no vehicle).
+    pub cells: Vec<Vec<Option<Option<f64>>>>,
+}
+
+/// The fleet's best saving over the thresholds at each (bank, count).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CountSaving {
+    pub bank: String,
+    pub banks: u32,
+    pub saving_usd: f64,
+}
+
+/// Everything the fleet analyses found.
+#[derive(Debug, Clone, Serialize)]
+pub struct FleetStudy {
+    pub name: String,
+    pub manifest: String,
+    pub config: AnalysisConfig,
+    pub survey: Survey,
+    /// Designs in the fleet grid.
+    pub grid_designs: u64,
+    pub bank_names: Vec<String>,
+    pub generator_names: Vec<String>,
+    pub vehicles: Vec<VehicleResult>,
+    pub standard: Option<Standard>,
+    pub landscape: Option<Landscape>,
+    pub by_count: Vec<CountSaving>,
+    pub totals: totals::Totals,
+    pub plan: totals::Budget,
+    /// Horizon, years, and working days per year.
+    pub horizon_years: f64,
+    pub days_per_year: f64,
+    /// Fuel price of each fuel the fleet burns, $/L.
+    pub fuel_prices: Vec<(String, f64)>,
+    pub electricity_usd_per_kwh: f64,
+    /// What evaluated, and how fast.
+    pub source: String,
+    pub stats: EngineStats,
+    pub seconds: f64,
+}
+
+/// Runs the analyses on `fleet` (surveyed as `survey`) with evaluations from `source`.
+pub fn run(
+    fleet: &Fleet,
+    survey: &Survey,
+    cfg: &AnalysisConfig,
+    source: &mut dyn Source,
+    progress: &mut dyn Progress,
+) -> Result<FleetStudy, FleetError> {
+    cfg.check()?;
+    let started = Instant::now();
+    let designs = FleetDesigns::new(fleet, &cfg.grid)?;
+    let bank_names = designs.bank_names();
+    let layout = Layout::new(fleet, survey, &designs);
+    progress.stage(
+        &format!(
+            "evaluating {} design-days: {} vehicle entries, {} days, {} designs in the grid, {} generator options",
+            layout.total,
+            fleet.vehicles.len(),
+            survey.days,
+            designs.grid.total,
+            fleet.generator_names.len()
+        ),
+        Some(layout.total),
+    );
+    let mut acc = acc::Accumulator::new(
+        fleet,
+        &designs,
+        survey,
+        &bank_names,
+        cfg.feasible_share,
+        cfg.options,
+        designs.grid.total,
+    );
+    let mut stats = source.pass(fleet, &designs, &layout, &mut acc, progress)?;
+    let mut vehicles: Vec<VehicleResult> = acc
+        .vehicles
+        .iter()
+        .enumerate()
+        .map(|(v, r)| {
+            r.clone()
+                .unwrap_or_else(|| acc::bare_result(fleet, survey, v, designs.count(v)))
+        })
+        .collect();
+    let sums = acc.standard;
+    let standard = match sums.best() {
+        None => None,
+        Some(index) => {
+            let single = Single {
+                fleet: &designs,
+                index,
+            };
+            let l2 = Layout::new(fleet, survey, &single);
+            progress.stage("the fleet-standard design on every vehicle", Some(l2.total));
+            let mut pass =
+                acc::StandardPass::new(fleet, &single, survey, &bank_names, cfg.feasible_share);
+            let s2 = source.pass(fleet, &single, &l2, &mut pass, progress)?;
+            stats.pairs += s2.pairs;
+            stats.design_steps += s2.design_steps;
+            stats.calls += s2.calls;
+            stats.cases += s2.cases;
+            stats.eval_seconds += s2.eval_seconds;
+            Some(standard_of(
+                fleet,
+                survey,
+                &designs,
+                &bank_names,
+                index,
+                pass.vehicles,
+                &vehicles,
+            ))
+        }
+    };
+    if let Some(rc) = &cfg.refine {
+        progress.stage(
+            "refining each optimum with GA and SA",
+            Some(vehicles.len() as u64),
+        );
+        for v in 0..vehicles.len() {
+            if let (Some(best), Some(ev)) = (vehicles[v].best.clone(), source.evaluator()) {
+                let r = refine::refine(
+                    fleet,
+                    &designs,
+                    &survey.vehicles[v],
+                    v,
+                    cfg.feasible_share,
+                    best.cost_usd,
+                    rc,
+                    ev,
+                )?;
+                if let Some(r) = &r {
+                    let mut cand = vehicles[v].options.clone();
+                    cand.push(r.best().clone());
+                    vehicles[v].options = vehicle::frontier(cand, cfg.options);
+                }
+                vehicles[v].refined = r;
+            }
+            progress.advance(1);
+        }
+    }
+    let (landscape, by_count) = landscapes(
+        survey,
+        fleet,
+        &designs,
+        &bank_names,
+        &sums,
+        standard.as_ref(),
+    );
+    let budget = cfg.budget_usd.or(fleet.economics.capital_budget_usd);
+    let plan = totals::budget(&vehicles, budget);
+    let totals = totals::totals(fleet, &vehicles, standard.as_ref(), &plan);
+    Ok(FleetStudy {
+        name: fleet.name.clone(),
+        manifest: fleet.file.clone(),
+        config: AnalysisConfig {
+            refined: cfg.refine.is_some(),
+            ..cfg.clone()
+        },
+        survey: survey.clone(),
+        grid_designs: designs.grid.total,
+        bank_names,
+        generator_names: fleet.generator_names.clone(),
+        vehicles,
+        standard,
+        landscape,
+        by_count,
+        totals,
+        plan,
+        horizon_years: fleet.economics.years,
+        days_per_year: fleet.economics.days_per_year,
+        fuel_prices: crate::fleet::Fuel::ALL
+            .iter()
+            .filter(|f| fleet.vehicles.iter().any(|v| v.fuel == **f))
+            .map(|f| (f.as_str().to_string(), fleet.economics.fuel_price_per_l[f]))
+            .collect(),
+        electricity_usd_per_kwh: fleet.economics.electricity_price_per_kwh,
+        source: source.describe(),
+        stats,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The standard design from its index and the second pass.
+#[allow(clippy::too_many_arguments)]
+fn standard_of(
+    fleet: &Fleet,
+    survey: &Survey,
+    designs: &FleetDesigns,
+    bank_names: &[String],
+    index: u64,
+    per_vehicle: Vec<standard::StandardVehicle>,
+    vehicles: &[VehicleResult],
+) -> Standard {
+    let d = designs.grid.design(index);
+    let w = |v: usize| fleet.vehicles[v].weight;
+    let saving_usd = per_vehicle
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.equipped)
+        .filter_map(|(v, s)| s.design.as_ref().map(|d| w(v) * d.saving_usd))
+        .sum();
+    let optimum_saving_usd = vehicles
+        .iter()
+        .filter(|r| r.worth_equipping())
+        .filter_map(|r| r.optimum().map(|b| r.weight * b.saving_usd))
+        .sum();
+    let conventional_cost_usd = survey
+        .vehicles
+        .iter()
+        .enumerate()
+        .map(|(v, s)| w(v) * s.conventional_cost_usd())
+        .sum();
+    Standard {
+        index,
+        bank: bank_names[d.bank].clone(),
+        banks: d.banks,
+        soc_low: d.soc_low,
+        soc_high: d.soc_high,
+        vehicles: per_vehicle,
+        saving_usd,
+        optimum_saving_usd,
+        conventional_cost_usd,
+    }
+}
+
+/// The standard's threshold landscape and the fleet's best saving per (bank, count).
+fn landscapes(
+    survey: &Survey,
+    fleet: &Fleet,
+    designs: &FleetDesigns,
+    bank_names: &[String],
+    sums: &standard::StandardSums,
+    standard: Option<&Standard>,
+) -> (Option<Landscape>, Vec<CountSaving>) {
+    let conv: f64 = survey
+        .vehicles
+        .iter()
+        .zip(&fleet.vehicles)
+        .map(|(s, v)| v.weight * s.conventional_cost_usd())
+        .sum();
+    let g = &designs.grid;
+    let mut by_count = Vec::new();
+    for b in &g.blocks {
+        for n in b.n_min..=b.n_max {
+            let start = b.first + (n - b.n_min) as u64 * b.pairs;
+            let best = (start..start + b.pairs)
+                .map(|i| sums.saving_usd[i as usize])
+                .fold(0.0, f64::max);
+            by_count.push(CountSaving {
+                bank: bank_names[b.bank].clone(),
+                banks: n,
+                saving_usd: best,
+            });
+        }
+    }
+    let landscape = standard.and_then(|s| {
+        let b = g.blocks.iter().find(|b| bank_names[b.bank] == s.bank)?;
+        let step = g.spec.soc_step;
+        let units = |x: f64| (x / step).round() as i64;
+        let lows: Vec<i64> = (b.k_low_min..=b.k_low_max).collect();
+        let highs: Vec<i64> = (b.k_low_min + b.gap_units..=b.k_high_max).collect();
+        let mut cells = vec![vec![None; lows.len()]; highs.len()];
+        let start = b.first + (s.banks - b.n_min) as u64 * b.pairs;
+        for (k, d) in g.designs(start..start + b.pairs).iter().enumerate() {
+            let i = (units(d.soc_low) - b.k_low_min) as usize;
+            let j = (units(d.soc_high) - b.k_low_min - b.gap_units) as usize;
+            let at = start as usize + k;
+            if i < lows.len() && j < highs.len() {
+                cells[j][i] = Some(if sums.feasible[at] > 0.0 {
+                    Some(conv - sums.saving_usd[at])
+                } else {
+                    None
+                });
+            }
+        }
+        Some(Landscape {
+            bank: s.bank.clone(),
+            banks: s.banks,
+            soc_low: lows.iter().map(|k| *k as f64 * step).collect(),
+            soc_high: highs.iter().map(|k| *k as f64 * step).collect(),
+            cells,
+        })
+    });
+    (landscape, by_count)
+}

@@ -1,0 +1,200 @@
+//! The optional refinement of a vehicle's grid optimum by GA and SA ([`refine`]): both run
+//! together over a [`MultiCaseProblem`] holding the vehicle's days once per generator option
+//! (weights `1/days`, the stated feasible share), one evaluator call per round
+//! ([`together::run_together_on`]), with the bank, the count, the two thresholds and the
+//! generator as genes. Their best designs are then judged like the grid's (mean J without
+//! penalty over every day, [`super::vehicle::Sums`]), and the better of the three is the
+//! vehicle's optimum.
+//!
+//! Memory: unlike the grid pass, which streams days, this holds one vehicle's cases (its
+//! days × generator options) while its runs go.
+
+use super::super::cases::{self, catalogue};
+use super::super::designs::FleetDesigns;
+use super::super::engine::Outcome;
+use super::super::survey::VehicleSurvey;
+use super::super::{Fleet, FleetError};
+use super::vehicle::{DesignSummary, Sums, summarise};
+use crate::design::{BankBounds, Design};
+use crate::eval::{Evaluator, Pair};
+use crate::optim::together::{self, Job, SharedProblem};
+use crate::optim::{MultiCaseProblem, Outcome as RunOutcome, Space, ga, sa};
+use crate::sim::Case;
+use serde::Serialize;
+
+/// Settings of the refinement.
+#[derive(Debug, Clone)]
+pub struct RefineConfig {
+    pub ga: ga::GaConfig,
+    pub sa: sa::SaConfig,
+}
+
+impl Default for RefineConfig {
+    fn default() -> Self {
+        RefineConfig {
+            ga: ga::GaConfig::default()
+                .with_population(48)
+                .with_max_generations(40),
+            sa: sa::SaConfig::default()
+                .with_chains(48)
+                .with_max_iterations(100)
+                .with_stall_iterations(30),
+        }
+    }
+}
+
+/// What the refinement found for one vehicle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Refined {
+    pub ga: DesignSummary,
+    pub sa: DesignSummary,
+    /// Designs evaluated by both (each on every day of its generator).
+    pub evaluations: u64,
+    /// Evaluator calls.
+    pub calls: u64,
+    /// `(J_GA − J_grid)/J_grid` and the same for SA (negative: better than the grid).
+    pub ga_gap: f64,
+    pub sa_gap: f64,
+}
+
+impl Refined {
+    /// The better of GA and SA.
+    pub fn best(&self) -> &DesignSummary {
+        let (g, s) = (&self.ga, &self.sa);
+        let score = |d: &DesignSummary| crate::optim::Score {
+            cost: d.cost_usd,
+            feasible: d.feasible,
+        };
+        if score(s).better_than(&score(g)) {
+            s
+        } else {
+            g
+        }
+    }
+}
+
+/// Refines vehicle `v`'s optimum (whose grid best has mean J `grid_cost`).
+#[allow(clippy::too_many_arguments)]
+pub fn refine(
+    fleet: &Fleet,
+    designs: &FleetDesigns,
+    survey: &VehicleSurvey,
+    v: usize,
+    share: f64,
+    grid_cost: f64,
+    cfg: &RefineConfig,
+    evaluator: &mut dyn Evaluator,
+) -> Result<Option<Refined>, FleetError> {
+    let fv = &fleet.vehicles[v];
+    let peak = designs.vehicles[v].peak_service_w;
+    let cat = catalogue();
+    let space = Space {
+        banks: designs
+            .grid
+            .blocks
+            .iter()
+            .filter(|b| cat.bank[b.bank].min_banks(peak) <= b.n_max)
+            .map(|b| (b.bank, BankBounds::new(cat, b.bank, peak, b.n_max)))
+            .collect(),
+    };
+    if space.banks.is_empty() || survey.days == 0 {
+        return Ok(None);
+    }
+    let mut all: Vec<Case> = Vec::new();
+    for day in fleet.vehicle_days(v) {
+        let d = cases::prepare(fleet, day?);
+        for g in 0..fv.generators.len() {
+            all.push(cases::case(fleet, &d, g)?);
+        }
+    }
+    let refs: Vec<&Case> = all.iter().collect();
+    let weights = vec![1.0 / survey.days as f64; refs.len()];
+    let gens = fv.generator_ids.clone();
+    let (ga_cfg, sa_cfg) = (cfg.ga.clone(), cfg.sa.clone());
+    let (space_ga, gens_ga) = (&space, &gens);
+    let jobs: Vec<Job<'_, RunOutcome>> = vec![
+        Box::new(move |p: &mut SharedProblem| {
+            ga::run_with_generators(space_ga, gens_ga, &ga_cfg, p)
+        }),
+        Box::new(move |p: &mut SharedProblem| {
+            sa::run_with_generators(space_ga, gens_ga, &sa_cfg, p)
+        }),
+    ];
+    let mut problem = MultiCaseProblem {
+        cases: &refs,
+        weights,
+        min_feasible_share: share,
+        evaluator,
+    };
+    let (outcomes, rounds) = together::run_together_on(&mut problem, jobs);
+    let mut best = Vec::new();
+    for o in outcomes {
+        best.push(o?.best);
+    }
+    let judged = judge(fleet, v, survey, share, &refs, &best, problem.evaluator)?;
+    let gap = |d: &DesignSummary| (d.cost_usd - grid_cost) / grid_cost;
+    Ok(Some(Refined {
+        ga_gap: gap(&judged[0]),
+        sa_gap: gap(&judged[1]),
+        ga: judged[0].clone(),
+        sa: judged[1].clone(),
+        evaluations: rounds.designs,
+        calls: rounds.calls,
+    }))
+}
+
+/// Each of `designs` judged over every day of its generator, as the grid pass judges.
+fn judge(
+    fleet: &Fleet,
+    v: usize,
+    survey: &VehicleSurvey,
+    share: f64,
+    cases: &[&Case],
+    designs: &[Design],
+    evaluator: &mut dyn Evaluator,
+) -> Result<Vec<DesignSummary>, FleetError> {
+    let fv = &fleet.vehicles[v];
+    let mut pairs = Vec::new();
+    for (j, d) in designs.iter().enumerate() {
+        for (c, case) in cases.iter().enumerate() {
+            if case.generator_id == d.generator {
+                pairs.push((
+                    j,
+                    Pair {
+                        case: c as u32,
+                        design: *d,
+                    },
+                ));
+            }
+        }
+    }
+    let only: Vec<Pair> = pairs.iter().map(|(_, p)| *p).collect();
+    let evals = evaluator.evaluate_multi(cases, &only)?;
+    let mut sums = vec![Sums::default(); designs.len()];
+    for ((j, _), e) in pairs.iter().zip(&evals) {
+        sums[*j].add(&Outcome::of(e));
+    }
+    let econ = fleet.economics.for_fuel(fv.fuel);
+    let cat = catalogue();
+    Ok(designs
+        .iter()
+        .zip(&sums)
+        .map(|(d, s)| {
+            let option = fv
+                .generator_ids
+                .iter()
+                .position(|g| *g == d.generator)
+                .unwrap_or(0);
+            summarise(
+                s,
+                survey,
+                &econ,
+                share,
+                *d,
+                u64::MAX,
+                &cat.bank[d.bank].name,
+                &fv.generators[option].name,
+            )
+        })
+        .collect())
+}

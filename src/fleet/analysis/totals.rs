@@ -1,0 +1,248 @@
+//! Fleet totals and the plan under the budget.
+//!
+//! - [`budget`]: the retrofit plan ([`Budget`]): the knapsack over every vehicle's
+//!   capex–saving options within the capital budget (the manifest's, or without one
+//!   everything worth doing), the plan in retrofit order (best saving per dollar first) and
+//!   the saving-vs-capex frontier.
+//! - [`totals`]: for the conventional fleet and three retrofits — each vehicle's optimum
+//!   where it pays, the standard design where it pays, and the plan under the budget — the
+//!   vehicles equipped, capex, fuel and CO₂ per year (per fuel), savings and the paybacks.
+//!
+//! Per-year figures are means over each vehicle's logged days × days per year, summed over
+//! vehicles with their count (weight).
+
+use super::super::{Fleet, Fuel};
+use super::knapsack::{self, FrontierPoint};
+use super::standard::Standard;
+use super::vehicle::{DesignSummary, VehicleResult};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// One step of the retrofit order.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Pick {
+    pub vehicle: usize,
+    pub id: String,
+    /// Vehicles of the entry equipped in this step.
+    pub units: f64,
+    pub design: DesignSummary,
+    /// For all `units` vehicles, $.
+    pub capex_usd: f64,
+    pub saving_usd: f64,
+}
+
+/// The plan under the budget.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Budget {
+    /// The budget, $ (`None`: the manifest gives none; the plan is then every vehicle worth
+    /// equipping).
+    pub budget_usd: Option<f64>,
+    /// The budget the program ran with, $.
+    pub solved_usd: f64,
+    pub resolution_usd: f64,
+    /// In retrofit order (saving per dollar, highest first).
+    pub picks: Vec<Pick>,
+    pub capex_usd: f64,
+    pub saving_usd: f64,
+    pub frontier: Vec<FrontierPoint>,
+}
+
+/// The retrofit plan within `budget_usd` (see the module documentation).
+pub fn budget(vehicles: &[VehicleResult], budget_usd: Option<f64>) -> Budget {
+    let mut groups = Vec::new();
+    for r in vehicles {
+        let opts: Vec<(f64, f64)> = r
+            .options
+            .iter()
+            .map(|o| (o.capex_usd, o.saving_usd))
+            .collect();
+        groups.extend(knapsack::groups_of(r.index, r.weight, &opts));
+    }
+    let everything: f64 = groups
+        .iter()
+        .map(|g| g.choices.iter().map(|c| c.capex_usd).fold(0.0, f64::max))
+        .sum();
+    let solved = budget_usd.unwrap_or(everything.ceil());
+    let sol = knapsack::solve(groups, solved);
+    let plan = sol.plan();
+    let mut picks: Vec<Pick> = plan
+        .picks
+        .iter()
+        .map(|(g, c)| {
+            let r = &vehicles[g.vehicle];
+            Pick {
+                vehicle: g.vehicle,
+                id: r.id.clone(),
+                units: g.units,
+                design: r.options[c.option].clone(),
+                capex_usd: c.capex_usd,
+                saving_usd: c.saving_usd,
+            }
+        })
+        .collect();
+    // Merge the groups of one entry that took the same design.
+    let mut merged: Vec<Pick> = Vec::new();
+    for p in picks.drain(..) {
+        match merged
+            .iter_mut()
+            .find(|m| m.vehicle == p.vehicle && m.design.design == p.design.design)
+        {
+            Some(m) => {
+                m.units += p.units;
+                m.capex_usd += p.capex_usd;
+                m.saving_usd += p.saving_usd;
+            }
+            None => merged.push(p),
+        }
+    }
+    merged.sort_by(|a, b| {
+        (b.saving_usd / b.capex_usd.max(1e-9))
+            .total_cmp(&(a.saving_usd / a.capex_usd.max(1e-9)))
+            .then(a.vehicle.cmp(&b.vehicle))
+    });
+    Budget {
+        budget_usd,
+        solved_usd: solved,
+        resolution_usd: sol.resolution_usd,
+        capex_usd: plan.capex_usd,
+        saving_usd: plan.saving_usd,
+        frontier: sol.frontier(),
+        picks: merged,
+    }
+}
+
+/// One scenario's totals.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scenario {
+    pub name: String,
+    /// Vehicles equipped (weighted).
+    pub vehicles: f64,
+    pub capex_usd: f64,
+    /// Fleet fuel per year, L, by fuel.
+    pub fuel_l_per_year: BTreeMap<Fuel, f64>,
+    /// Fuel saved against the conventional fleet, L/yr, by fuel.
+    pub fuel_saved_l_per_year: BTreeMap<Fuel, f64>,
+    /// CO₂ saved, t/yr, by fuel.
+    pub co2_saved_t_per_year: BTreeMap<Fuel, f64>,
+    /// Fuel saving − plug-in electricity, $/yr.
+    pub net_saving_usd_per_year: f64,
+    /// Over the horizon, after paying for the RAPS, $.
+    pub saving_usd: f64,
+    /// capex / net saving per year, years.
+    #[serde(serialize_with = "crate::sweep::nonfinite::serialize")]
+    pub payback_years: f64,
+}
+
+/// The conventional fleet and the three retrofits.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Totals {
+    pub vehicles: f64,
+    pub conventional_fuel_l_per_year: BTreeMap<Fuel, f64>,
+    pub conventional_co2_t_per_year: BTreeMap<Fuel, f64>,
+    pub scenarios: Vec<Scenario>,
+    /// `(vehicle, weight, payback years)` of each vehicle's optimum where it pays.
+    pub paybacks: Vec<(usize, f64, f64)>,
+}
+
+fn scenario(fleet: &Fleet, name: &str, equipped: &[(usize, f64, &DesignSummary)]) -> Scenario {
+    let mut s = Scenario {
+        name: name.to_string(),
+        vehicles: 0.0,
+        capex_usd: 0.0,
+        fuel_l_per_year: BTreeMap::new(),
+        fuel_saved_l_per_year: BTreeMap::new(),
+        co2_saved_t_per_year: BTreeMap::new(),
+        net_saving_usd_per_year: 0.0,
+        saving_usd: 0.0,
+        payback_years: f64::INFINITY,
+    };
+    for f in Fuel::ALL {
+        s.fuel_saved_l_per_year.insert(f, 0.0);
+        s.co2_saved_t_per_year.insert(f, 0.0);
+    }
+    for &(v, units, d) in equipped {
+        let fuel = fleet.vehicles[v].fuel;
+        s.vehicles += units;
+        s.capex_usd += units * d.capex_usd;
+        *s.fuel_saved_l_per_year.entry(fuel).or_default() += units * d.fuel_saved_l_per_year;
+        *s.co2_saved_t_per_year.entry(fuel).or_default() +=
+            units * d.fuel_saved_l_per_year * fleet.economics.co2_kg_per_l[&fuel] / 1000.0;
+        s.net_saving_usd_per_year += units * d.net_saving_usd_per_year;
+        s.saving_usd += units * d.saving_usd;
+    }
+    if s.net_saving_usd_per_year > 0.0 {
+        s.payback_years = s.capex_usd / s.net_saving_usd_per_year;
+    }
+    s
+}
+
+/// The totals (see the module documentation).
+pub fn totals(
+    fleet: &Fleet,
+    vehicles: &[VehicleResult],
+    standard: Option<&Standard>,
+    plan: &Budget,
+) -> Totals {
+    let e = &fleet.economics;
+    let mut conv_l: BTreeMap<Fuel, f64> = Fuel::ALL.iter().map(|f| (*f, 0.0)).collect();
+    for r in vehicles {
+        let f = fleet.vehicles[r.index].fuel;
+        *conv_l.entry(f).or_default() +=
+            r.weight * r.survey.conventional_fuel_l_per_day() * e.days_per_year;
+    }
+    let conv_co2 = conv_l
+        .iter()
+        .map(|(f, l)| (*f, l * e.co2_kg_per_l[f] / 1000.0))
+        .collect();
+    let optimum: Vec<(usize, f64, &DesignSummary)> = vehicles
+        .iter()
+        .filter(|r| r.worth_equipping())
+        .filter_map(|r| r.optimum().map(|d| (r.index, r.weight, d)))
+        .collect();
+    let mut scenarios = vec![scenario(fleet, "each vehicle's optimum", &optimum)];
+    if let Some(s) = standard {
+        let eq: Vec<(usize, f64, &DesignSummary)> = s
+            .vehicles
+            .iter()
+            .enumerate()
+            .filter(|(_, sv)| sv.equipped)
+            .filter_map(|(v, sv)| sv.design.as_ref().map(|d| (v, fleet.vehicles[v].weight, d)))
+            .collect();
+        scenarios.push(scenario(fleet, "the standard design", &eq));
+    }
+    let planned: Vec<(usize, f64, &DesignSummary)> = plan
+        .picks
+        .iter()
+        .map(|p| (p.vehicle, p.units, &p.design))
+        .collect();
+    scenarios.push(scenario(
+        fleet,
+        if plan.budget_usd.is_some() {
+            "the plan within the budget"
+        } else {
+            "the plan (no budget given)"
+        },
+        &planned,
+    ));
+    for s in &mut scenarios {
+        s.fuel_l_per_year = conv_l
+            .iter()
+            .map(|(f, l)| {
+                (
+                    *f,
+                    l - s.fuel_saved_l_per_year.get(f).copied().unwrap_or(0.0),
+                )
+            })
+            .collect();
+    }
+    Totals {
+        vehicles: vehicles.iter().map(|r| r.weight).sum(),
+        conventional_fuel_l_per_year: conv_l,
+        conventional_co2_t_per_year: conv_co2,
+        scenarios,
+        paybacks: optimum
+            .iter()
+            .map(|(v, w, d)| (*v, *w, d.payback_years))
+            .collect(),
+    }
+}

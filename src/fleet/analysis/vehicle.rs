@@ -1,0 +1,256 @@
+//! One vehicle's designs judged over its days: the running sums of each (generator option,
+//! design) ([`Sums`]), what they say about a design averaged over the days
+//! ([`DesignSummary`]: J, saving, fuel, payback, break-even fuel price, feasible share), and
+//! the vehicle's result ([`VehicleResult`]): its optimum and its capex–saving options.
+//!
+//! **Averages.** A day's J is the horizon cost as if every working day were that day (fuel
+//! and plug-in × days per year × years, plus the investment), so the mean J over the days
+//! logged is the horizon cost at the logged mix of days: each day carries weight
+//! `1/days logged` (× the entry's vehicle count for fleet totals), which is
+//! `days per year / days logged` on a day's operating cost per year.
+//!
+//! **Feasibility.** A design is feasible for a vehicle when it is feasible (its own §11 flag)
+//! on at least the stated share of the vehicle's days (`--feasible-share`, 1 = every day).
+//! Designs are ranked feasible first, then by mean J without the infeasibility penalty.
+
+use super::super::engine::Outcome;
+use super::super::survey::VehicleSurvey;
+use crate::design::Design;
+use crate::econ::Economics;
+use crate::optim::Score;
+use serde::Serialize;
+
+/// Sums over the days seen of one (vehicle, generator option, design).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sums {
+    pub days: u32,
+    pub feasible_days: u32,
+    /// Union of the days' flag bits.
+    pub flags: u32,
+    pub cost_usd: f64,
+    pub fuel_l: f64,
+    pub plug_in_kwh: f64,
+    pub replacement_usd: f64,
+    /// The design's initial cost (the same every day), $.
+    pub initial_usd: f64,
+}
+
+impl Sums {
+    pub fn add(&mut self, o: &Outcome) {
+        self.days += 1;
+        self.feasible_days += o.feasible as u32;
+        self.flags |= o.flags;
+        self.cost_usd += o.cost_usd;
+        self.fuel_l += o.fuel_l_per_day;
+        self.plug_in_kwh += o.plug_in_kwh_per_day;
+        self.replacement_usd += o.replacement_cost_usd;
+        self.initial_usd = o.initial_cost_usd;
+    }
+
+    /// Whether the design is feasible on at least `share` of `days` days.
+    pub fn feasible(&self, days: u64, share: f64) -> bool {
+        self.days as u64 == days
+            && days > 0
+            && self.feasible_days as f64 >= share * days as f64 * (1.0 - 1e-12)
+    }
+
+    /// Mean J without the penalty, $.
+    pub fn mean_cost(&self) -> f64 {
+        self.cost_usd / self.days.max(1) as f64
+    }
+
+    /// The ranking score: share-feasible first, then mean J.
+    pub fn score(&self, days: u64, share: f64) -> Score {
+        Score {
+            cost: self.mean_cost(),
+            feasible: self.feasible(days, share),
+        }
+    }
+}
+
+/// A design judged over a vehicle's days (means over the days; money over the horizon
+/// unless it says per year).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DesignSummary {
+    /// The design, with its generator option's fleet-wide number.
+    pub design: Design,
+    /// Its index in the fleet's design grid.
+    pub index: u64,
+    pub bank: String,
+    pub generator: String,
+    /// Feasible on the stated share of days.
+    pub feasible: bool,
+    pub feasible_share: f64,
+    pub flags: u32,
+    /// Mean J without the penalty, $.
+    pub cost_usd: f64,
+    /// Initial cost (capex): banks with tax, accessories, generator, $.
+    pub capex_usd: f64,
+    /// Battery replacements priced into J (mean), $.
+    pub replacement_usd: f64,
+    /// Conventional van's cost − J: what the design saves over the horizon after paying for
+    /// itself, $.
+    pub saving_usd: f64,
+    pub fuel_l_per_day: f64,
+    pub plug_in_kwh_per_day: f64,
+    pub fuel_saved_l_per_year: f64,
+    /// Fuel saving − plug-in electricity, per year, $.
+    pub net_saving_usd_per_year: f64,
+    /// Investment / net saving per year, years (infinite when it never pays back).
+    #[serde(serialize_with = "crate::sweep::nonfinite::serialize")]
+    pub payback_years: f64,
+    /// The fuel price at which `saving_usd` is zero, $/L (none when it saves no fuel or is
+    /// not feasible).
+    pub break_even_usd_per_l: Option<f64>,
+}
+
+impl DesignSummary {
+    /// `2 × EV12_8DA_A (SOC 0.70–0.76), belt_14v_250a`.
+    pub fn words(&self) -> String {
+        format!(
+            "{} × {} (SOC {:.2}–{:.2}), {}",
+            self.design.banks, self.bank, self.design.soc_low, self.design.soc_high, self.generator
+        )
+    }
+}
+
+/// The fuel price at which a saving over the horizon is zero, $/L: the saving is linear in
+/// the fuel price `p`, `saving(p) = ΔL·p·D − total_added`, so `p* = total_added/(ΔL·D)`
+/// with `ΔL` the fuel saved (L/day), `D` the working days of the horizon and `total_added`
+/// the investment and plug-in electricity — the formula of
+/// [`crate::study::break_even_fuel_price`], here on the means over a vehicle's days.
+pub fn break_even(total_added_usd: f64, saved_l_per_day: f64, horizon_days: f64) -> Option<f64> {
+    let saved_l = saved_l_per_day * horizon_days;
+    (saved_l > 0.0).then(|| total_added_usd / saved_l)
+}
+
+/// Summarises `sums` of `design` (index `index`) for a vehicle with survey `s`.
+#[allow(clippy::too_many_arguments)]
+pub fn summarise(
+    sums: &Sums,
+    s: &VehicleSurvey,
+    econ: &Economics,
+    share: f64,
+    design: Design,
+    index: u64,
+    bank: &str,
+    generator: &str,
+) -> DesignSummary {
+    let n = sums.days.max(1) as f64;
+    let cost = sums.mean_cost();
+    let conv_l = s.conventional_fuel_l_per_day();
+    let fuel_l = sums.fuel_l / n;
+    let plug = sums.plug_in_kwh / n;
+    let replacement = sums.replacement_usd / n;
+    let saved_l = conv_l - fuel_l;
+    let invested = sums.initial_usd + replacement;
+    let net_per_year = saved_l * econ.days_per_year * econ.fuel_price_per_l
+        - plug * econ.electricity_price_per_kwh * econ.days_per_year;
+    let feasible = sums.feasible(s.days, share);
+    // As econ::costs: plug-in cost = kWh/day × price × days of the horizon.
+    let total_added = invested + plug * econ.electricity_price_per_kwh * econ.horizon_days();
+    DesignSummary {
+        design,
+        index,
+        bank: bank.to_string(),
+        generator: generator.to_string(),
+        feasible,
+        feasible_share: sums.feasible_days as f64 / s.days.max(1) as f64,
+        flags: sums.flags,
+        cost_usd: cost,
+        capex_usd: sums.initial_usd,
+        replacement_usd: replacement,
+        saving_usd: s.conventional_cost_usd() - cost,
+        fuel_l_per_day: fuel_l,
+        plug_in_kwh_per_day: plug,
+        fuel_saved_l_per_year: saved_l * econ.days_per_year,
+        net_saving_usd_per_year: net_per_year,
+        payback_years: if net_per_year > 0.0 {
+            invested / net_per_year
+        } else {
+            f64::INFINITY
+        },
+        break_even_usd_per_l: if feasible {
+            break_even(total_added, saved_l, econ.horizon_days())
+        } else {
+            None
+        },
+    }
+}
+
+/// A vehicle entry's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VehicleResult {
+    pub index: usize,
+    pub id: String,
+    /// Preset or vehicle file.
+    pub source: String,
+    pub fuel: String,
+    /// Vehicles the entry stands for.
+    pub weight: f64,
+    pub survey: VehicleSurvey,
+    /// Generator options, by name.
+    pub generators: Vec<String>,
+    /// Designs evaluated per generator option.
+    pub designs: u64,
+    /// The design with the lowest mean J among those feasible on the stated share of days
+    /// (`None`: no design is).
+    pub best: Option<DesignSummary>,
+    /// Up to K designs on the vehicle's capex–saving frontier (the cheapest design for each
+    /// level of saving, saving > 0), by capex; the knapsack's options.
+    pub options: Vec<DesignSummary>,
+    /// The GA/SA refinement of the optimum, when asked for.
+    pub refined: Option<super::refine::Refined>,
+}
+
+impl VehicleResult {
+    /// The vehicle's optimum: the grid's best, or the refinement's when it is better.
+    pub fn optimum(&self) -> Option<&DesignSummary> {
+        let score = |d: &DesignSummary| Score {
+            cost: d.cost_usd,
+            feasible: d.feasible,
+        };
+        match (&self.best, &self.refined) {
+            (Some(b), Some(r)) if score(r.best()).better_than(&score(b)) => Some(r.best()),
+            (Some(b), _) => Some(b),
+            (None, Some(r)) if r.best().feasible => Some(r.best()),
+            _ => None,
+        }
+    }
+
+    /// Whether the vehicle should get a RAPS: its optimum saves money over the horizon.
+    pub fn worth_equipping(&self) -> bool {
+        self.optimum().is_some_and(|b| b.saving_usd > 0.0)
+    }
+}
+
+/// The capex–saving frontier of `candidates` (feasible, saving > 0): for rising capex,
+/// each design that saves more than every cheaper one; then at most `k` of them, spread
+/// evenly along the frontier and always keeping the largest saving.
+pub fn frontier(mut candidates: Vec<DesignSummary>, k: usize) -> Vec<DesignSummary> {
+    candidates.retain(|c| c.feasible && c.saving_usd > 0.0);
+    candidates.sort_by(|a, b| {
+        a.capex_usd
+            .total_cmp(&b.capex_usd)
+            .then(b.saving_usd.total_cmp(&a.saving_usd))
+            .then(a.index.cmp(&b.index))
+    });
+    let mut front: Vec<DesignSummary> = Vec::new();
+    for c in candidates {
+        if front.last().is_none_or(|f| c.saving_usd > f.saving_usd) {
+            if front.last().is_some_and(|f| f.capex_usd == c.capex_usd) {
+                front.pop();
+            }
+            front.push(c);
+        }
+    }
+    if front.len() <= k || k == 0 {
+        return if k == 0 { Vec::new() } else { front };
+    }
+    let n = front.len();
+    let mut picked: Vec<usize> = (0..k)
+        .map(|i| ((i as f64 + 1.0) * n as f64 / k as f64).ceil() as usize - 1)
+        .collect();
+    picked.dedup();
+    picked.into_iter().map(|i| front[i].clone()).collect()
+}

@@ -1,0 +1,633 @@
+//! The fleet sweep: every (vehicle, day, generator option, design) of a fleet evaluated to a
+//! CSV, shardable over contiguous ranges of the global index ([`super::engine::Layout`]:
+//! vehicle, then day, then generator, then design), with the guarantees of `raps sweep`,
+//! because it runs on the same machinery ([`crate::sweep::verified`]):
+//!
+//! - [`open`] / [`FleetSink`]: rows streamed to `OUT.partial` under `OUT.lock`, a manifest
+//!   with rows, bytes and blake3 hash rewritten after every evaluator call; an interrupted
+//!   shard (even by `kill -9`) resumes where the last checkpoint left it when run again, once
+//!   the partial file proves to be what the manifest says;
+//! - [`merge`]: shards of one sweep (same fingerprint: manifest, days, prices and grid)
+//!   joined after every row of every shard has been parsed and checked against the layout,
+//!   and every shard's range, size and hash against its summary; byte-identical to one
+//!   uninterrupted run;
+//! - [`SweepSource`]: a merged (or whole) sweep read back as the analyses' evaluations
+//!   (`raps fleet run --sweep`), each row checked as it is read and the file's hash at the
+//!   end of every pass.
+
+use super::analysis::Source;
+use super::designs::{DesignSet, FleetDesigns};
+use super::engine::{self, Consumer, EngineConfig, EngineStats, Layout, Outcome, Position};
+use super::survey::Survey;
+use super::sweep_record::{
+    COLUMNS, Check, FORMAT, FleetManifest, FleetSummary, MANIFEST_KIND, SUMMARY_KIND, SweepVehicle,
+    layout_of, row,
+};
+use super::{Fleet, FleetError};
+use crate::design::Design;
+use crate::eval::Evaluator;
+use crate::fsio::{FsError, OutputLock};
+use crate::progress::Progress;
+use crate::sweep::csv::writer;
+use crate::sweep::record::hex;
+use crate::sweep::run::{partial_path, summary_path};
+use crate::sweep::verified::{self, OpenSpec, Opened, Partial, Piece, Rows};
+use crate::sweep::{GridRequest, Shard, SweepError};
+use std::path::Path;
+use std::time::Instant;
+
+/// The fingerprint of a fleet sweep: the survey's (manifest, days, prices) and the grid.
+pub fn fingerprint(survey: &Survey, designs: &FleetDesigns) -> String {
+    let mut h = blake3::Hasher::new();
+    h.update(b"raps fleet sweep 1\n");
+    h.update(survey.fingerprint.as_bytes());
+    h.update(
+        serde_json::to_string(&designs.grid.spec)
+            .unwrap_or_default()
+            .as_bytes(),
+    );
+    for v in &designs.vehicles {
+        for r in &v.runs {
+            h.update(&r.start.to_le_bytes());
+            h.update(&r.end.to_le_bytes());
+        }
+    }
+    h.finalize().to_hex()[..32].to_string()
+}
+
+/// The vehicles of a sweep as its records list them.
+pub fn sweep_vehicles(fleet: &Fleet, survey: &Survey, designs: &FleetDesigns) -> Vec<SweepVehicle> {
+    fleet
+        .vehicles
+        .iter()
+        .enumerate()
+        .map(|(v, fv)| SweepVehicle {
+            id: fv.id.clone(),
+            days: survey.vehicles[v].days,
+            generators: fv.generators.iter().map(|g| g.name.clone()).collect(),
+            runs: designs.vehicles[v]
+                .runs
+                .iter()
+                .map(|r| (r.start, r.end))
+                .collect(),
+        })
+        .collect()
+}
+
+/// Checks that `out` may be written: absent, or a fleet sweep CSV raps wrote.
+pub fn check_out(out: &Path) -> Result<(), SweepError> {
+    verified::check_out(
+        out,
+        &|sp: &Path| FleetSummary::load(sp).map(|s| (s.bytes, s.hash)),
+        &|mp: &Path| {
+            FleetManifest::load(mp)
+                .ok()
+                .map(|m| (m.next == m.end, m.hash))
+        },
+    )
+}
+
+/// Streams rows to `OUT.partial` (through [`Partial`]) and checkpoints after every call.
+pub struct FleetSink {
+    pub manifest: FleetManifest,
+    csv: Partial,
+    total: u64,
+    bank_names: Vec<String>,
+    buf: Vec<u8>,
+    pending: u64,
+    calls: u64,
+    /// Stop (with an error, the file kept for a resume) after this many calls.
+    pub stop_after_calls: Option<u64>,
+}
+
+/// Opens shard `shard` of the fleet sweep at `out` (resuming an interrupted one unless
+/// `restart`).
+pub fn open(
+    out: &Path,
+    fleet: &Fleet,
+    survey: &Survey,
+    designs: &FleetDesigns,
+    shard: Shard,
+    restart: bool,
+) -> Result<(FleetSink, Opened), SweepError> {
+    let vehicles = sweep_vehicles(fleet, survey, designs);
+    let total = layout_of(&vehicles).total;
+    let range = shard.range(total);
+    let fp = fingerprint(survey, designs);
+    let bank_names = designs.bank_names();
+    let fresh = FleetManifest {
+        kind: MANIFEST_KIND.into(),
+        format: FORMAT,
+        fingerprint: fp.clone(),
+        shard,
+        start: range.start,
+        end: range.end,
+        next: range.start,
+        bytes: 0,
+        rows: 0,
+        hash: String::new(),
+        bank_names: bank_names.clone(),
+        vehicles,
+        parts: Vec::new(),
+    };
+    let man = crate::sweep::run::manifest_path(out);
+    let same = |m: &FleetManifest| -> Result<(), SweepError> {
+        if m.fingerprint != fp || m.shard != shard || (m.start, m.end) != (range.start, range.end) {
+            return Err(SweepError::Refused(format!(
+                "{} belongs to a different fleet sweep (fingerprint {}, shard {}/{}, indices {}..{}); pass --restart to discard it",
+                man.display(),
+                m.fingerprint,
+                m.shard.k,
+                m.shard.n,
+                m.start,
+                m.end
+            )));
+        }
+        Ok(())
+    };
+    let (csv, manifest, opened) = Partial::open(OpenSpec {
+        out,
+        restart,
+        header: header_bytes(),
+        columns: COLUMNS.len(),
+        fresh,
+        load: &|p: &Path| FleetManifest::load(p),
+        same: &same,
+        check_out: &check_out,
+        what: "indices",
+    })?;
+    Ok((
+        FleetSink {
+            manifest,
+            csv,
+            total,
+            bank_names,
+            buf: Vec::new(),
+            pending: 0,
+            calls: 0,
+            stop_after_calls: None,
+        },
+        opened,
+    ))
+}
+
+fn header_bytes() -> Vec<u8> {
+    let mut w = writer(Vec::new());
+    w.write_record(COLUMNS).expect("writing to memory");
+    w.into_inner().expect("writing to memory")
+}
+
+impl FleetSink {
+    /// Records the backend that evaluates from here on (see [`Partial::begin`]).
+    pub fn begin(
+        &mut self,
+        backend: &str,
+        device: &str,
+        allow_mixed: bool,
+    ) -> Result<(), SweepError> {
+        self.csv
+            .begin(&mut self.manifest, backend, device, allow_mixed)
+    }
+
+    /// Evaluates the rest of the shard on `evaluator`.
+    pub fn run(
+        &mut self,
+        fleet: &Fleet,
+        designs: &FleetDesigns,
+        evaluator: &mut dyn Evaluator,
+        cfg: &EngineConfig,
+        progress: &mut dyn Progress,
+    ) -> Result<EngineStats, FleetError> {
+        let layout = layout_of(&self.manifest.vehicles);
+        let range = self.manifest.next..self.manifest.end;
+        engine::run(
+            fleet, designs, &layout, range, evaluator, cfg, self, progress,
+        )
+    }
+
+    /// Gives up a shard that has not evaluated anything (see [`Partial::discard_if_empty`]).
+    pub fn discard_if_empty(self) {
+        let rows = self.manifest.rows;
+        self.csv.discard_if_empty(&self.manifest, rows);
+    }
+
+    /// Writes the summary and renames the partial file to `OUT`.
+    pub fn finish(self, elapsed_s: f64) -> Result<FleetSummary, SweepError> {
+        let m = &self.manifest;
+        let backends: std::collections::BTreeSet<&str> =
+            m.parts.iter().map(|p| p.backend.as_str()).collect();
+        let s = FleetSummary {
+            kind: SUMMARY_KIND.into(),
+            format: FORMAT,
+            fingerprint: m.fingerprint.clone(),
+            shard: Some(m.shard),
+            start: m.start,
+            end: m.end,
+            total: self.total,
+            rows: m.rows,
+            bytes: m.bytes,
+            hash: m.hash.clone(),
+            bank_names: m.bank_names.clone(),
+            vehicles: m.vehicles.clone(),
+            parts: m.parts.clone(),
+            backend: backends.into_iter().collect::<Vec<_>>().join("+"),
+            elapsed_s: if elapsed_s.is_finite() {
+                elapsed_s
+            } else {
+                0.0
+            },
+        };
+        self.csv.finish(&self.manifest, &s.to_json())?;
+        Ok(s)
+    }
+}
+
+impl Consumer for FleetSink {
+    fn take(
+        &mut self,
+        at: Position,
+        designs: &[Design],
+        outcomes: &[Outcome],
+    ) -> Result<(), FleetError> {
+        let sv = &self.manifest.vehicles[at.vehicle];
+        let mut w = writer(std::mem::take(&mut self.buf));
+        for (k, (d, o)) in designs.iter().zip(outcomes).enumerate() {
+            let j = at.design + k as u64;
+            let r = row(
+                at.index + k as u64,
+                &sv.id,
+                at.day,
+                &sv.generators[at.option],
+                sv.index_of(j).unwrap_or(u64::MAX),
+                &self.bank_names[d.bank],
+                d,
+                o,
+            );
+            w.write_record(&r).map_err(|e| {
+                FsError::new(
+                    "formatting a row of",
+                    partial_path(self.csv.out()),
+                    e.into(),
+                )
+            })?;
+        }
+        self.buf = w.into_inner().map_err(|e| {
+            FsError::new(
+                "formatting rows of",
+                partial_path(self.csv.out()),
+                e.into_error(),
+            )
+        })?;
+        self.pending += outcomes.len() as u64;
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), FleetError> {
+        if self.pending > 0 {
+            let buf = std::mem::take(&mut self.buf);
+            self.csv
+                .append(&mut self.manifest, self.pending, self.pending, &buf)?;
+            self.buf = buf;
+            self.buf.clear();
+            self.pending = 0;
+        }
+        self.calls += 1;
+        if self.stop_after_calls.is_some_and(|n| self.calls >= n) {
+            return Err(SweepError::Refused(format!(
+                "stopped after {} evaluator calls as asked (--stop-after-calls)",
+                self.calls
+            ))
+            .into());
+        }
+        Ok(())
+    }
+}
+
+/// The rows of a fleet merge, checked by [`Check`].
+struct MergeRows<'a> {
+    check: Check<'a>,
+}
+
+impl Rows for MergeRows<'_> {
+    fn columns(&self) -> &[&str] {
+        COLUMNS
+    }
+    fn per_index(&self) -> u64 {
+        1
+    }
+    fn check(&mut self, rec: &::csv::StringRecord, _: u64) -> Result<u64, String> {
+        self.check.row(rec).map(|r| r.index)
+    }
+}
+
+/// Merges finished fleet shards (each with its `.summary.json`) into `out`.
+pub fn merge(inputs: &[&Path], out: &Path) -> Result<FleetSummary, SweepError> {
+    if inputs.is_empty() {
+        return Err(SweepError::Refused(
+            "merge: expected at least one shard CSV".into(),
+        ));
+    }
+    let canon = |p: &Path| std::fs::canonicalize(p).ok();
+    if let Some(p) = inputs
+        .iter()
+        .find(|p| canon(p).is_some() && canon(p) == canon(out))
+    {
+        return Err(SweepError::Refused(format!(
+            "--out {} is one of the shards being merged; choose another --out",
+            p.display()
+        )));
+    }
+    let _lock = OutputLock::acquire(out)?;
+    for p in [out.to_path_buf(), summary_path(out)] {
+        crate::fsio::clean_stale(&p)?;
+    }
+    check_out(out)?;
+    let mut parts: Vec<(FleetSummary, &Path)> = Vec::new();
+    for p in inputs {
+        let sp = summary_path(p);
+        if !sp.exists() {
+            return Err(SweepError::data(
+                p,
+                format!("missing summary {} (is the shard finished?)", sp.display()),
+            ));
+        }
+        parts.push((FleetSummary::load(&sp)?, p));
+    }
+    parts.sort_by_key(|(s, _)| s.start);
+    let first = parts[0].0.clone();
+    for (s, p) in &parts {
+        if s.fingerprint != first.fingerprint
+            || s.total != first.total
+            || s.vehicles != first.vehicles
+            || s.bank_names != first.bank_names
+        {
+            return Err(SweepError::data(
+                p,
+                format!(
+                    "from a different fleet sweep (fingerprint {} vs {} of {})",
+                    s.fingerprint,
+                    first.fingerprint,
+                    parts[0].1.display()
+                ),
+            ));
+        }
+    }
+    let tmp = crate::fsio::temp_sibling(out, "tmp");
+    let pieces: Vec<Piece> = parts
+        .iter()
+        .map(|(s, p)| Piece {
+            path: p,
+            start: s.start,
+            end: s.end,
+            rows: s.rows,
+            bytes: s.bytes,
+            hash: &s.hash,
+        })
+        .collect();
+    let mut rows = MergeRows {
+        check: Check::new(&first.vehicles, &first.bank_names),
+    };
+    let (hash, bytes) = match verified::build_merged(&pieces, first.total, &tmp, &mut rows) {
+        Ok(x) => x,
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e);
+        }
+    };
+    let backends: std::collections::BTreeSet<String> = parts
+        .iter()
+        .flat_map(|(s, _)| s.parts.iter().map(|p| p.backend.clone()))
+        .collect();
+    let summary = FleetSummary {
+        kind: SUMMARY_KIND.into(),
+        format: FORMAT,
+        fingerprint: first.fingerprint.clone(),
+        shard: None,
+        start: 0,
+        end: first.total,
+        total: first.total,
+        rows: first.total,
+        bytes,
+        hash,
+        bank_names: first.bank_names.clone(),
+        vehicles: first.vehicles.clone(),
+        parts: parts
+            .iter()
+            .flat_map(|(s, _)| s.parts.iter().cloned())
+            .collect(),
+        backend: backends.into_iter().collect::<Vec<_>>().join("+"),
+        elapsed_s: parts.iter().map(|(s, _)| s.elapsed_s).sum(),
+    };
+    verified::install(&tmp, out, &summary.to_json())?;
+    Ok(summary)
+}
+
+/// A finished whole-fleet sweep read back as evaluations (see the module documentation).
+pub struct SweepSource {
+    path: std::path::PathBuf,
+    summary: FleetSummary,
+}
+
+impl SweepSource {
+    /// Opens `path`, checking that its summary is a whole sweep of this fleet and grid.
+    pub fn open(
+        path: &Path,
+        fleet: &Fleet,
+        survey: &Survey,
+        grid: &GridRequest,
+    ) -> Result<SweepSource, FleetError> {
+        let designs = FleetDesigns::new(fleet, grid)?;
+        let summary = FleetSummary::load(&summary_path(path))?;
+        let fp = fingerprint(survey, &designs);
+        if summary.fingerprint != fp {
+            return Err(SweepError::data(
+                path,
+                format!(
+                    "a sweep of another fleet or grid (fingerprint {}, this manifest and grid: {fp}); run `raps fleet sweep` with the same manifest and grid flags",
+                    summary.fingerprint
+                ),
+            )
+            .into());
+        }
+        if (summary.start, summary.end) != (0, summary.total) {
+            return Err(SweepError::data(
+                path,
+                format!(
+                    "holds indices {}..{} of {}: merge every shard first (`raps fleet merge`)",
+                    summary.start, summary.end, summary.total
+                ),
+            )
+            .into());
+        }
+        let len = std::fs::metadata(path)
+            .map_err(|e| FsError::new("reading", path, e))?
+            .len();
+        if len != summary.bytes {
+            return Err(SweepError::data(
+                path,
+                format!(
+                    "{len} bytes, but its summary records {}: it was changed since raps wrote it",
+                    summary.bytes
+                ),
+            )
+            .into());
+        }
+        Ok(SweepSource {
+            path: path.to_path_buf(),
+            summary,
+        })
+    }
+}
+
+impl Source for SweepSource {
+    fn describe(&self) -> String {
+        format!(
+            "the fleet sweep {} ({}, {:.1} s of evaluation)",
+            self.path.display(),
+            self.summary.backend,
+            self.summary.elapsed_s
+        )
+    }
+
+    fn pass(
+        &mut self,
+        fleet: &Fleet,
+        designs: &dyn DesignSet,
+        layout: &Layout,
+        consumer: &mut dyn Consumer,
+        progress: &mut dyn Progress,
+    ) -> Result<EngineStats, FleetError> {
+        let t = Instant::now();
+        let s = &self.summary;
+        let check = Check::new(&s.vehicles, &s.bank_names);
+        let file =
+            std::fs::File::open(&self.path).map_err(|e| FsError::new("opening", &self.path, e))?;
+        let mut hashing = HashRead {
+            inner: std::io::BufReader::with_capacity(1 << 20, file),
+            hasher: blake3::Hasher::new(),
+        };
+        let mut r = ::csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .from_reader(&mut hashing);
+        let mut rec = ::csv::StringRecord::new();
+        let mut header = false;
+        let mut want = 0u64;
+        let mut stats = EngineStats::default();
+        let mut done = 0usize;
+        let mut batch: Option<(Position, Vec<Design>, Vec<Outcome>)> = None;
+        let at_line = |line: u64| format!("{}:{line}", self.path.display());
+        let flush = |b: &mut Option<(Position, Vec<Design>, Vec<Outcome>)>,
+                     c: &mut dyn Consumer|
+         -> Result<(), FleetError> {
+            match b.take() {
+                Some((p, d, o)) => c.take(p, &d, &o),
+                None => Ok(()),
+            }
+        };
+        while r.read_record(&mut rec).map_err(|e| {
+            SweepError::data(
+                at_line(e.position().map_or(0, |p| p.line())),
+                format!("not a fleet sweep row: {e}"),
+            )
+        })? {
+            let line = rec.position().map_or(0, |p| p.line());
+            if !header {
+                if !rec.iter().eq(COLUMNS.iter().copied()) {
+                    return Err(SweepError::data(
+                        at_line(line),
+                        "expected the fleet sweep CSV header (docs/fleet.md)",
+                    )
+                    .into());
+                }
+                header = true;
+                continue;
+            }
+            let p = check
+                .row(&rec)
+                .map_err(|e| SweepError::data(at_line(line), e))?;
+            if p.index != want {
+                return Err(SweepError::data(
+                    at_line(line),
+                    format!("field `index`: expected {want}, found {}", p.index),
+                )
+                .into());
+            }
+            want += 1;
+            while done < p.vehicle {
+                flush(&mut batch, consumer)?;
+                consumer.vehicle_done(done)?;
+                done += 1;
+            }
+            let Some(j) = designs.local_of(p.vehicle, p.design_index) else {
+                continue;
+            };
+            let position = Position {
+                vehicle: p.vehicle,
+                day: p.day as usize,
+                option: p.option,
+                design: j,
+                index: layout.day_range(p.vehicle, p.day).start
+                    + p.option as u64 * layout.vehicles[p.vehicle].designs
+                    + j,
+            };
+            let extends = batch.as_ref().is_some_and(|(b, d, _)| {
+                b.vehicle == position.vehicle
+                    && b.day == position.day
+                    && b.option == position.option
+                    && b.design + d.len() as u64 == j
+                    && d.len() < 65_536
+            });
+            if !extends {
+                flush(&mut batch, consumer)?;
+                batch = Some((position, Vec::new(), Vec::new()));
+            }
+            let mut d = designs.designs(p.vehicle, j..j + 1)[0];
+            d.generator = fleet.vehicles[p.vehicle].generator_ids[p.option];
+            if let Some((_, ds, os)) = &mut batch {
+                ds.push(d);
+                os.push(p.outcome);
+            }
+            stats.pairs += 1;
+            if stats.pairs % 65_536 == 0 {
+                progress.advance(65_536);
+            }
+        }
+        flush(&mut batch, consumer)?;
+        drop(r);
+        if want != s.total || hex(&hashing.hasher) != s.hash {
+            return Err(SweepError::data(
+                &self.path,
+                format!(
+                    "holds {want} rows of {} and does not match the hash in its summary: it was changed since raps wrote it",
+                    s.total
+                ),
+            )
+            .into());
+        }
+        while done < s.vehicles.len() {
+            consumer.vehicle_done(done)?;
+            done += 1;
+        }
+        progress.advance(stats.pairs % 65_536);
+        stats.calls = 0;
+        stats.seconds = t.elapsed().as_secs_f64();
+        stats.eval_seconds = s.elapsed_s;
+        stats.design_steps = 0;
+        Ok(stats)
+    }
+}
+
+/// Hashes what passes through.
+struct HashRead<R> {
+    inner: R,
+    hasher: blake3::Hasher,
+}
+
+impl<R: std::io::Read> std::io::Read for HashRead<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let k = self.inner.read(buf)?;
+        self.hasher.update(&buf[..k]);
+        Ok(k)
+    }
+}

@@ -1,0 +1,478 @@
+//! What a fleet sweep writes: its CSV rows ([`COLUMNS`], one per (vehicle, day, generator
+//! option, design), documented in `docs/fleet.md`), its manifest ([`FleetManifest`],
+//! `OUT.partial.json`) and summary ([`FleetSummary`], `OUT.summary.json`), each read back
+//! with every field checked ([`FleetManifest::load`], [`FleetSummary::load`], [`Check`]).
+//! Numbers are written in shortest round-trip form with `inf`/`-inf`/`nan`
+//! ([`crate::sweep::csv::number`]), so rows read back exactly.
+
+use super::engine::{Block, Layout, Outcome};
+use crate::design::Design;
+use crate::sweep::csv::{flag_names, number};
+use crate::sweep::record::Part;
+use crate::sweep::verified::Tracked;
+use crate::sweep::{Shard, SweepError};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Format version of fleet manifests and summaries.
+pub const FORMAT: u32 = 1;
+pub const MANIFEST_KIND: &str = "raps-fleet-sweep-manifest";
+pub const SUMMARY_KIND: &str = "raps-fleet-sweep-summary";
+
+/// Every column, in order.
+pub const COLUMNS: &[&str] = &[
+    "index",
+    "vehicle_id",
+    "day",
+    "generator",
+    "design_index",
+    "bank",
+    "banks",
+    "soc_low",
+    "soc_high",
+    "feasible",
+    "flags",
+    "flag_names",
+    "cost_usd",
+    "objective_usd",
+    "fuel_l_per_day",
+    "conventional_fuel_l_per_day",
+    "plug_in_kwh_per_day",
+    "initial_cost_usd",
+    "replacement_cost_usd",
+];
+
+/// One vehicle entry of a fleet sweep: its block of the global index.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepVehicle {
+    pub id: String,
+    pub days: u64,
+    /// Generator options by name, in the vehicle's order.
+    pub generators: Vec<String>,
+    /// Its designs: runs `[start, end)` of design indices of the fleet grid.
+    pub runs: Vec<(u64, u64)>,
+}
+
+impl SweepVehicle {
+    pub fn designs(&self) -> u64 {
+        self.runs.iter().map(|(a, b)| b - a).sum()
+    }
+
+    /// The design index of local design `j`.
+    pub fn index_of(&self, j: u64) -> Option<u64> {
+        let mut at = 0;
+        for (a, b) in &self.runs {
+            if j < at + (b - a) {
+                return Some(a + j - at);
+            }
+            at += b - a;
+        }
+        None
+    }
+}
+
+/// The global index layout of `vehicles`.
+pub fn layout_of(vehicles: &[SweepVehicle]) -> Layout {
+    let mut at = 0u64;
+    let blocks = vehicles
+        .iter()
+        .map(|v| {
+            let b = Block {
+                offset: at,
+                days: v.days,
+                options: v.generators.len() as u64,
+                designs: v.designs(),
+            };
+            at = at.saturating_add(b.len());
+            b
+        })
+        .collect();
+    Layout {
+        vehicles: blocks,
+        total: at,
+    }
+}
+
+/// Progress of an unfinished fleet sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FleetManifest {
+    pub kind: String,
+    pub format: u32,
+    pub fingerprint: String,
+    pub shard: Shard,
+    pub start: u64,
+    pub end: u64,
+    pub next: u64,
+    pub bytes: u64,
+    pub rows: u64,
+    pub hash: String,
+    pub bank_names: Vec<String>,
+    pub vehicles: Vec<SweepVehicle>,
+    pub parts: Vec<Part>,
+}
+
+/// What a finished fleet sweep (or a merge) leaves beside its CSV.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FleetSummary {
+    pub kind: String,
+    pub format: u32,
+    pub fingerprint: String,
+    /// `None` for a merged result.
+    pub shard: Option<Shard>,
+    pub start: u64,
+    pub end: u64,
+    pub total: u64,
+    pub rows: u64,
+    pub bytes: u64,
+    pub hash: String,
+    pub bank_names: Vec<String>,
+    pub vehicles: Vec<SweepVehicle>,
+    pub parts: Vec<Part>,
+    pub backend: String,
+    pub elapsed_s: f64,
+}
+
+impl Tracked for FleetManifest {
+    fn span(&self) -> (u64, u64, u64) {
+        (self.start, self.next, self.end)
+    }
+    fn written(&self) -> (u64, &str) {
+        (self.bytes, &self.hash)
+    }
+    fn advance(&mut self, indices: u64, rows: u64, bytes: u64, hash: String) {
+        self.next += indices;
+        self.rows += rows;
+        self.bytes += bytes;
+        self.hash = hash;
+    }
+    fn parts_mut(&mut self) -> &mut Vec<Part> {
+        &mut self.parts
+    }
+}
+
+fn bad(path: &Path, problem: impl Into<String>) -> SweepError {
+    SweepError::data(path, problem)
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T, SweepError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| crate::fsio::FsError::new("reading", path, e))?;
+    serde_json::from_str(&text)
+        .map_err(|e| bad(path, format!("not a raps fleet sweep {what}: {e}")))
+}
+
+/// Checks shared by manifests and summaries: hash, vehicles, banks, parts over the range.
+fn check_common(
+    path: &Path,
+    hash: &str,
+    bank_names: &[String],
+    vehicles: &[SweepVehicle],
+    parts: &[Part],
+    range: (u64, u64),
+    total: u64,
+) -> Result<(), SweepError> {
+    if !(hash.len() == 64 && hash.bytes().all(|b| b.is_ascii_hexdigit())) {
+        return Err(bad(path, "`hash`: expected 64 hexadecimal digits"));
+    }
+    if bank_names.is_empty() || bank_names.len() > crate::params::validate::MAX_BANKS_IN_CATALOGUE {
+        return Err(bad(path, "`bank_names`: expected 1 to 64 banks"));
+    }
+    if vehicles.is_empty() {
+        return Err(bad(path, "`vehicles`: expected at least one vehicle"));
+    }
+    for (i, v) in vehicles.iter().enumerate() {
+        if v.generators.is_empty() || v.runs.iter().any(|(a, b)| a >= b) {
+            return Err(bad(
+                path,
+                format!("`vehicles[{i}]`: expected generators and non-empty design runs"),
+            ));
+        }
+    }
+    let l = layout_of(vehicles);
+    if l.total != total {
+        return Err(bad(
+            path,
+            format!("`vehicles` lay out {} indices, expected {total}", l.total),
+        ));
+    }
+    let mut at = range.0;
+    for p in parts {
+        if p.start != at || p.end < p.start {
+            return Err(bad(
+                path,
+                format!(
+                    "`parts`: expected a part starting at {at}, found {}..{}",
+                    p.start, p.end
+                ),
+            ));
+        }
+        at = p.end;
+    }
+    if at != range.1 {
+        return Err(bad(
+            path,
+            format!(
+                "`parts`: cover {}..{at}, expected {}..{}",
+                range.0, range.0, range.1
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl FleetManifest {
+    /// Reads and checks a manifest.
+    pub fn load(path: &Path) -> Result<FleetManifest, SweepError> {
+        let m: FleetManifest = read_json(path, "manifest")?;
+        if m.kind != MANIFEST_KIND || m.format != FORMAT {
+            return Err(bad(
+                path,
+                format!(
+                    "not a raps fleet sweep manifest of format {FORMAT} (kind `{}`, format {})",
+                    m.kind, m.format
+                ),
+            ));
+        }
+        if m.shard.n == 0 || m.shard.k >= m.shard.n {
+            return Err(bad(path, "`shard`: expected K/N with 0 ≤ K < N"));
+        }
+        if !(m.start <= m.next && m.next <= m.end) || m.rows != m.next - m.start {
+            return Err(bad(
+                path,
+                format!(
+                    "expected start ≤ next ≤ end and one row per index, found {} ≤ {} ≤ {} with {} rows",
+                    m.start, m.next, m.end, m.rows
+                ),
+            ));
+        }
+        let total = layout_of(&m.vehicles).total;
+        if m.shard.range(total) != (m.start..m.end) {
+            return Err(bad(path, "`start`/`end`: not the range of its shard"));
+        }
+        check_common(
+            path,
+            &m.hash,
+            &m.bank_names,
+            &m.vehicles,
+            &m.parts,
+            (m.start, m.next),
+            total,
+        )?;
+        Ok(m)
+    }
+}
+
+impl FleetSummary {
+    /// Reads and checks a summary.
+    pub fn load(path: &Path) -> Result<FleetSummary, SweepError> {
+        let s: FleetSummary = read_json(path, "summary")?;
+        if s.kind != SUMMARY_KIND || s.format != FORMAT {
+            return Err(bad(
+                path,
+                format!(
+                    "not a raps fleet sweep summary of format {FORMAT} (kind `{}`, format {})",
+                    s.kind, s.format
+                ),
+            ));
+        }
+        if !(s.start <= s.end && s.end <= s.total) || s.rows != s.end - s.start {
+            return Err(bad(
+                path,
+                format!(
+                    "expected start ≤ end ≤ total and one row per index, found {} ≤ {} ≤ {} with {} rows",
+                    s.start, s.end, s.total, s.rows
+                ),
+            ));
+        }
+        if let Some(sh) = s.shard
+            && (sh.n == 0 || sh.k >= sh.n || sh.range(s.total) != (s.start..s.end))
+        {
+            return Err(bad(path, "`shard`: not K/N of the sweep, or not its range"));
+        }
+        if !s.elapsed_s.is_finite() {
+            return Err(bad(path, "`elapsed_s`: expected a finite number"));
+        }
+        check_common(
+            path,
+            &s.hash,
+            &s.bank_names,
+            &s.vehicles,
+            &s.parts,
+            (s.start, s.end),
+            s.total,
+        )?;
+        Ok(s)
+    }
+
+    /// The summary as the pretty JSON raps writes.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a summary serialises")
+    }
+}
+
+/// The fields of one row.
+#[allow(clippy::too_many_arguments)]
+pub fn row(
+    index: u64,
+    vehicle: &str,
+    day: usize,
+    generator: &str,
+    design_index: u64,
+    bank: &str,
+    d: &Design,
+    o: &Outcome,
+) -> [String; 19] {
+    [
+        index.to_string(),
+        vehicle.to_string(),
+        day.to_string(),
+        generator.to_string(),
+        design_index.to_string(),
+        bank.to_string(),
+        d.banks.to_string(),
+        number(d.soc_low),
+        number(d.soc_high),
+        (o.feasible as u8).to_string(),
+        o.flags.to_string(),
+        flag_names(o.flags),
+        number(o.cost_usd),
+        number(o.objective_usd),
+        number(o.fuel_l_per_day),
+        number(o.conventional_fuel_l_per_day),
+        number(o.plug_in_kwh_per_day),
+        number(o.initial_cost_usd),
+        number(o.replacement_cost_usd),
+    ]
+}
+
+/// A row read back and checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParsedRow {
+    pub index: u64,
+    pub vehicle: usize,
+    pub day: u64,
+    pub option: usize,
+    /// Local design number within the vehicle.
+    pub design: u64,
+    pub design_index: u64,
+    pub outcome: Outcome,
+}
+
+/// Checks rows against the layout of a summary or manifest: every field's type, the vehicle,
+/// day, generator and design the index stands for, the bank, and that `feasible`, `flags`
+/// and `flag_names` agree.
+pub struct Check<'a> {
+    pub vehicles: &'a [SweepVehicle],
+    pub bank_names: &'a [String],
+    pub layout: Layout,
+}
+
+impl<'a> Check<'a> {
+    pub fn new(vehicles: &'a [SweepVehicle], bank_names: &'a [String]) -> Self {
+        Check {
+            vehicles,
+            bank_names,
+            layout: layout_of(vehicles),
+        }
+    }
+
+    /// Reads one record (the error names the field and what was expected).
+    pub fn row(&self, rec: &::csv::StringRecord) -> Result<ParsedRow, String> {
+        if rec.len() != COLUMNS.len() {
+            return Err(format!(
+                "expected {} fields, found {}",
+                COLUMNS.len(),
+                rec.len()
+            ));
+        }
+        let f = |i: usize| rec.get(i).unwrap_or("");
+        let err = |i: usize, what: String| format!("field `{}`: {what}", COLUMNS[i]);
+        let int = |i: usize| -> Result<u64, String> {
+            f(i).parse::<u64>()
+                .map_err(|_| err(i, format!("expected a whole number ≥ 0, found `{}`", f(i))))
+        };
+        let num = |i: usize| -> Result<f64, String> {
+            f(i).parse::<f64>().map_err(|_| {
+                err(
+                    i,
+                    format!("expected a number (or inf, -inf, nan), found `{}`", f(i)),
+                )
+            })
+        };
+        let index = int(0)?;
+        if index >= self.layout.total {
+            return Err(err(
+                0,
+                format!("index {index} is beyond the sweep's {}", self.layout.total),
+            ));
+        }
+        let (v, day, g, j) = self.layout.locate(index);
+        let sv = &self.vehicles[v];
+        let expect = |i: usize, want: &str| -> Result<(), String> {
+            if f(i) == want {
+                Ok(())
+            } else {
+                Err(err(
+                    i,
+                    format!("expected `{want}` for index {index}, found `{}`", f(i)),
+                ))
+            }
+        };
+        expect(1, &sv.id)?;
+        expect(2, &day.to_string())?;
+        expect(3, &sv.generators[g as usize])?;
+        let design_index = sv.index_of(j).unwrap_or(u64::MAX);
+        expect(4, &design_index.to_string())?;
+        if !self.bank_names.iter().any(|b| b == f(5)) {
+            return Err(err(5, format!("`{}` is not a bank of this sweep", f(5))));
+        }
+        let banks = int(6)?;
+        if banks == 0 || banks > u32::MAX as u64 {
+            return Err(err(6, format!("expected a count ≥ 1, found `{}`", f(6))));
+        }
+        num(7)?;
+        num(8)?;
+        let feasible = match f(9) {
+            "0" => false,
+            "1" => true,
+            other => return Err(err(9, format!("expected 0 or 1, found `{other}`"))),
+        };
+        let flags = u32::try_from(int(10)?)
+            .map_err(|_| err(10, format!("expected a 32-bit mask, found `{}`", f(10))))?;
+        if f(11) != flag_names(flags) {
+            return Err(err(
+                11,
+                format!(
+                    "expected `{}` for flags {flags}, found `{}`",
+                    flag_names(flags),
+                    f(11)
+                ),
+            ));
+        }
+        if feasible != (flags == 0) {
+            return Err(err(
+                9,
+                format!("{} disagrees with flags {flags}", feasible as u8),
+            ));
+        }
+        Ok(ParsedRow {
+            index,
+            vehicle: v,
+            day,
+            option: g as usize,
+            design: j,
+            design_index,
+            outcome: Outcome {
+                cost_usd: num(12)?,
+                objective_usd: num(13)?,
+                feasible,
+                flags,
+                fuel_l_per_day: num(14)?,
+                conventional_fuel_l_per_day: num(15)?,
+                plug_in_kwh_per_day: num(16)?,
+                initial_cost_usd: num(17)?,
+                replacement_cost_usd: num(18)?,
+            },
+        })
+    }
+}

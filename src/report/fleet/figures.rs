@@ -1,0 +1,252 @@
+//! The fleet report's figures: the saving-vs-capex curve of the budget plan
+//! ([`budget_curve`]), the payback histogram ([`payback_histogram`]), idle share against
+//! saving ([`idle_scatter`]), and the fleet-standard landscape: the fleet's J over the
+//! standard pack's thresholds ([`standard_landscape`]) and its best saving by bank and count
+//! ([`standard_by_count`]).
+
+use super::super::ReportError;
+use super::super::doc::Block;
+use super::super::plots::histogram::{Histogram, histogram};
+use super::super::plots::scatter::{Scatter, ScatterPoint, scatter};
+use super::super::plots::{self, Cell, HeatMap, Series, Size, YScale, desc};
+use crate::fleet::analysis::FleetStudy;
+
+fn figure(
+    file: &str,
+    caption: String,
+    svg: Result<String, plots::PlotError>,
+    half: bool,
+) -> Result<Block, ReportError> {
+    Ok(Block::Figure {
+        file: file.to_string(),
+        caption,
+        svg: svg?,
+        half,
+    })
+}
+
+/// The best saving for every budget (a step curve), with the budget marked.
+pub fn budget_curve(s: &FleetStudy) -> Result<Block, ReportError> {
+    let f = &s.plan.frontier;
+    let mut pts: Vec<(f64, f64)> = Vec::new();
+    for p in f {
+        if let Some(&(_, last)) = pts.last() {
+            pts.push((p.budget_usd, last));
+        }
+        pts.push((p.budget_usd, p.saving_usd));
+    }
+    pts.push((s.plan.solved_usd, f.last().map_or(0.0, |p| p.saving_usd)));
+    let top = pts.iter().map(|p| p.1).fold(0.0, f64::max);
+    let mut series = vec![Series::new("best saving for the budget", pts)];
+    if let Some(b) = s.plan.budget_usd {
+        series.push(Series::new(
+            format!("budget {}", super::super::format::usd(b)),
+            vec![(b, 0.0), (b, top)],
+        ));
+    }
+    let title = "Saving against capital spent (the plan's efficient frontier)";
+    figure(
+        "budget_curve.svg",
+        format!(
+            "The largest saving over the horizon for every capital budget (multiple-choice knapsack over each vehicle's capex–saving options, capex in ${} steps); the plan at the budget is the table above",
+            s.plan.resolution_usd
+        ),
+        plots::line_chart(
+            title,
+            &desc("Capital budget", "$"),
+            &desc("Saving over the horizon", "$"),
+            &series,
+            &[],
+            YScale::Linear,
+            None,
+            Size::new(900, 380),
+        ),
+        false,
+    )
+}
+
+/// Paybacks of every vehicle's optimum, weighted by the vehicles each entry stands for.
+pub fn payback_histogram(s: &FleetStudy) -> Result<Block, ReportError> {
+    let h = s.horizon_years.max(1.0);
+    let finite: Vec<(f64, f64)> = s
+        .vehicles
+        .iter()
+        .filter_map(|r| r.optimum().map(|b| (b.payback_years, r.weight)))
+        .filter(|(p, _)| p.is_finite())
+        .collect();
+    let hi = finite
+        .iter()
+        .map(|p| p.0)
+        .fold(h, f64::max)
+        .min(4.0 * h)
+        .ceil();
+    let width = if hi <= 6.0 { 0.5 } else { 1.0 };
+    let bins = (hi / width).ceil().max(1.0) as usize;
+    let edges: Vec<f64> = (0..=bins).map(|k| k as f64 * width).collect();
+    let mut counts = vec![0.0; bins];
+    let mut beyond = 0.0;
+    for (p, w) in &finite {
+        let k = (p / width).floor() as usize;
+        if k < bins {
+            counts[k] += w;
+        } else {
+            beyond += w;
+        }
+    }
+    let never: f64 = s
+        .vehicles
+        .iter()
+        .filter(|r| r.optimum().is_some_and(|b| !b.payback_years.is_finite()))
+        .map(|r| r.weight)
+        .sum();
+    let none: f64 = s
+        .vehicles
+        .iter()
+        .filter(|r| r.optimum().is_none())
+        .map(|r| r.weight)
+        .sum();
+    let mut extra = Vec::new();
+    if beyond > 0.0 {
+        extra.push((format!("> {hi:.0}"), beyond));
+    }
+    extra.push(("never".to_string(), never));
+    if none > 0.0 {
+        extra.push(("no design".to_string(), none));
+    }
+    figure(
+        "payback_histogram.svg",
+        format!(
+            "Net payback of each vehicle's optimum (investment over the yearly fuel saving less plug-in electricity), vehicles counted with their entry's count; a RAPS pays back within the horizon below {} years",
+            super::verdict::trim(h)
+        ),
+        histogram(
+            &Histogram {
+                title: "Payback of each vehicle's optimum",
+                x_label: &desc("Payback", "years"),
+                y_label: &desc("Vehicles", ""),
+                edges: &edges,
+                counts: &counts,
+                extra: &extra,
+            },
+            Size::new(620, 380),
+        ),
+        true,
+    )
+}
+
+/// Idle share against the optimum's saving, one point per entry sized by its count.
+pub fn idle_scatter(s: &FleetStudy) -> Result<Block, ReportError> {
+    let mut groups: Vec<String> = Vec::new();
+    let mut points = Vec::new();
+    let label = s.vehicles.len() <= 30;
+    for r in &s.vehicles {
+        let Some(b) = r.optimum() else { continue };
+        let g = match groups.iter().position(|x| *x == r.source) {
+            Some(g) => g,
+            None => {
+                groups.push(r.source.clone());
+                groups.len() - 1
+            }
+        };
+        points.push(ScatterPoint {
+            x: 100.0 * r.survey.idle_share(),
+            y: b.saving_usd,
+            group: g,
+            weight: r.weight,
+            label: if label { r.id.clone() } else { String::new() },
+        });
+    }
+    let short: Vec<String> = groups
+        .iter()
+        .map(|g| {
+            std::path::Path::new(g)
+                .file_stem()
+                .map(|f| f.to_string_lossy().to_string())
+                .unwrap_or_else(|| g.clone())
+        })
+        .collect();
+    figure(
+        "idle_vs_saving.svg",
+        "Share of the day standing with the ignition on (where the conventional van idles) against the saving of each vehicle's optimum over the horizon, per vehicle; marker area grows with the vehicles an entry stands for".into(),
+        scatter(
+            &Scatter {
+                title: "Idle share against saving",
+                x_label: &desc("Idle share", "%"),
+                y_label: &desc("Saving per vehicle over the horizon", "$"),
+                groups: &short,
+                points: &points,
+            },
+            Size::new(620, 380),
+        ),
+        true,
+    )
+}
+
+/// The fleet's J over the standard pack's thresholds at its bank and count.
+pub fn standard_landscape(s: &FleetStudy) -> Result<Option<Block>, ReportError> {
+    let (Some(l), Some(st)) = (&s.landscape, &s.standard) else {
+        return Ok(None);
+    };
+    let z: Vec<Vec<Cell>> = l
+        .cells
+        .iter()
+        .map(|row| {
+            row.iter()
+                .map(|c| match c {
+                    None => Cell::Impossible,
+                    Some(None) => Cell::Infeasible,
+                    Some(Some(j)) => Cell::Feasible(*j),
+                })
+                .collect()
+        })
+        .collect();
+    let title = format!("Fleet J over the thresholds: {} × {}", st.banks, st.bank);
+    Ok(Some(figure(
+        "standard_landscape.svg",
+        format!(
+            "The fleet's total J over the horizon (RAPS fitted where it pays) with {} × {} on every vehicle, over SOC_low and SOC_high; grey: feasible on no vehicle; the ring marks the standard design",
+            st.banks, st.bank
+        ),
+        plots::heat_map(
+            &HeatMap {
+                title: &title,
+                x_label: &desc("SOC_low", ""),
+                y_label: &desc("SOC_high", ""),
+                xs: &l.soc_low,
+                ys: &l.soc_high,
+                z: &z,
+                z_label: "J [$]",
+                z_clip: None,
+                mark: Some((st.soc_low, st.soc_high, "standard")),
+            },
+            Size::new(760, 520),
+        ),
+        false,
+    )?))
+}
+
+/// The fleet's best saving with one pack on every vehicle, by bank count, one series per bank.
+pub fn standard_by_count(s: &FleetStudy) -> Result<Block, ReportError> {
+    let mut series: Vec<Series> = Vec::new();
+    for c in &s.by_count {
+        match series.iter_mut().find(|x| x.label == c.bank) {
+            Some(x) => x.points.push((c.banks as f64, c.saving_usd)),
+            None => series.push(Series::new(
+                c.bank.clone(),
+                vec![(c.banks as f64, c.saving_usd)],
+            )),
+        }
+    }
+    figure(
+        "standard_by_count.svg",
+        "The fleet's saving over the horizon with one pack for every vehicle (the best thresholds for each bank and count; RAPS fitted where it pays): the highest point is the standard design".into(),
+        plots::marker_chart(
+            "Fleet saving with one standard pack, by bank and count",
+            &desc("Banks in parallel", ""),
+            &desc("Fleet saving over the horizon", "$"),
+            &series,
+            Size::new(900, 400),
+        ),
+        false,
+    )
+}

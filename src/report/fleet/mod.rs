@@ -1,0 +1,219 @@
+//! The fleet report (`raps fleet run`): `report.md` with `figures/*.svg`, a self-contained
+//! `report.html`, `params.json` and the CSVs of [`csv`], written to a folder atomically
+//! ([`write()`]) that carries the `.raps-report` marker of kind [`MARKER_KIND`].
+//!
+//! [`blocks`] lays it out: the verdict first ([`verdict`]), the fleet at a glance, the
+//! per-vehicle table, the retrofit order under the budget with its curve, the fleet-standard
+//! design with its landscape, paybacks and idle share, and the method (what was modelled
+//! how) with the parameters.
+
+pub mod csv;
+pub mod figures;
+pub mod tables;
+pub mod verdict;
+
+use super::ReportError;
+use super::doc::{Block, html, markdown};
+use super::format::usd;
+use crate::fleet::analysis::FleetStudy;
+use crate::fsio::FsError;
+use std::path::Path;
+
+type Result<T, E = ReportError> = std::result::Result<T, E>;
+
+/// Marker kind of a fleet report folder ([`crate::fsio::marker`]).
+pub const MARKER_KIND: &str = "fleet-study";
+
+/// Every CSV of the report, with its writer.
+const CSVS: [(&str, fn(&FleetStudy) -> String); 6] = [
+    ("vehicles.csv", csv::vehicles_csv),
+    ("options.csv", csv::options_csv),
+    ("plan.csv", csv::plan_csv),
+    ("frontier.csv", csv::frontier_csv),
+    ("standard.csv", csv::standard_csv),
+    ("totals.csv", csv::totals_csv),
+];
+
+fn method(s: &FleetStudy) -> Vec<String> {
+    let c = &s.config;
+    let g = &c.grid;
+    vec![
+        format!(
+            "**Designs.** One grid for the fleet: every bank{} × bank count (from the fewest that carry a vehicle's peak service load up to {}) × SOC_low × SOC_high on {} steps with SOC_high ≥ SOC_low + 0.05: {} designs; each vehicle evaluates those within its bounds with every generator option it offers (the generator is a design variable: its price is in the capex, its mass in the vehicle).",
+            if g.banks.is_empty() { "".to_string() } else { format!(" of {}", g.banks.join(", ")) },
+            match g.banks_max {
+                Some(n) => format!("{n}"),
+                None => format!("what {} of batteries buys", usd(g.battery_budget_usd)),
+            },
+            g.soc_step,
+            s.grid_designs
+        ),
+        "**Parked stretches.** Where a log has a gap longer than the cleaning's `gap_s` with `gap_rule = \"park\"`, the van is parked with the ignition off: those seconds are cut from the day before it is simulated, so neither the conventional van nor the RAPS van idles there, the reefer draws nothing and the battery rests; they cost and save nothing (docs/model.md, Fleet days).".into(),
+        format!(
+            "**Averages and weights.** A day's J is the horizon cost as if every working day were that day; a vehicle's J is the mean over its logged days (each day weighs 1/days logged, i.e. {} working days per year / days logged on its yearly cost); fleet totals weigh each entry by the vehicles it stands for.",
+            s.days_per_year
+        ),
+        format!(
+            "**Feasibility.** A design counts for a vehicle when it is feasible (no pack over-current or failed root, SOC above the floor, no more engine overload than the conventional van) on at least {:.0} % of the vehicle's days; among those the lowest mean J wins.",
+            100.0 * c.feasible_share
+        ),
+        "**Standard design.** One pack and controller setting (bank, count, SOC_low, SOC_high) for every vehicle that gets a RAPS; the generator stays each vehicle's best option for it; fitted only where it is feasible and saves money. Its cost is the saving given up against each vehicle's own optimum (also fitted only where it pays).".into(),
+        format!(
+            "**Budget plan.** A multiple-choice knapsack over each vehicle's capex–saving frontier (up to {} options each, the cheapest design for each level of saving), solved exactly by dynamic programming over capex in ${} steps (capex rounded up, so the plan never exceeds the budget); pools of identical vehicles can be equipped in part (one group per vehicle up to 32, then groups of 1, 2, 4, …); the retrofit order lists the plan by saving per dollar.",
+            c.options, s.plan.resolution_usd
+        ),
+        "**Break-even fuel price.** The fuel price at which the optimum's saving over the horizon is zero: investment and plug-in electricity over the fuel saved over the horizon (the case study's formula, on the means over the days).".into(),
+        if c.refined {
+            "**Refinement.** Each optimum was refined by GA and SA over all its days (bank, count, thresholds and generator as genes, one evaluator call per round); the better of grid, GA and SA is the optimum.".into()
+        } else {
+            "**Refinement.** Not run (`--refine` refines each optimum by GA and SA).".into()
+        },
+    ]
+}
+
+/// Builds the report's blocks.
+pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
+    let mut b = vec![
+        Block::Heading(1, format!("RAPS fleet study: {}", s.name)),
+        Block::Note(generated.to_string()),
+        Block::Heading(2, "Verdict".into()),
+        verdict::verdict(s),
+        Block::Paragraph(format!(
+            "The fleet: {} vehicle entries standing for {} vehicles, {} logged or simulated days. Prices: {}, electricity ${:.2}/kWh; horizon {} years of {} working days. Savings are over the horizon after paying for the RAPS (the conventional van's cost − J); net savings per year are the fuel saved less the plug-in electricity.",
+            s.vehicles.len(),
+            verdict::count(s.totals.vehicles),
+            s.survey.days,
+            s.fuel_prices
+                .iter()
+                .map(|(f, p)| format!("{f} ${p:.2}/L"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            s.electricity_usd_per_kwh,
+            verdict::trim(s.horizon_years),
+            verdict::trim(s.days_per_year)
+        )),
+        Block::Heading(2, "The fleet at a glance".into()),
+        Block::Table(tables::totals_table(s)),
+        Block::Heading(2, "Each vehicle's best design".into()),
+        Block::Paragraph("Idle: the share of the (ignition-on) day standing still, where the conventional van idles. Best design: the lowest mean J feasible on the stated share of days; capex = batteries with tax, accessories and generator; payback = capex / net saving per year.".into()),
+        Block::Table(tables::vehicles_table(s)),
+        Block::Heading(2, "Retrofit order under the budget".into()),
+    ];
+    b.push(Block::Paragraph(match s.plan.budget_usd {
+        Some(x) => format!(
+            "The plan with the largest saving within the {} budget, in the order to retrofit (saving per dollar first): {} of capex for {} saved over the horizon.",
+            usd(x),
+            usd(s.plan.capex_usd),
+            usd(s.plan.saving_usd)
+        ),
+        None => format!(
+            "The manifest sets no capital budget (`capital_budget_usd`): the plan is every vehicle worth equipping, in the order to retrofit (saving per dollar first), {} of capex for {} saved.",
+            usd(s.plan.capex_usd),
+            usd(s.plan.saving_usd)
+        ),
+    }));
+    b.push(Block::Table(tables::plan_table(s)));
+    b.push(figures::budget_curve(s)?);
+    b.push(Block::Heading(2, "The fleet-standard design".into()));
+    match &s.standard {
+        Some(st) => {
+            b.push(Block::Paragraph(format!(
+                "One pack for every vehicle that gets a RAPS: **{}**, with each vehicle's best generator for it, fitted where it is feasible and pays. It saves {} over the horizon against {} with each vehicle's own optimum: standardising costs {} ({:.1} % of the saving).",
+                st.words(),
+                usd(st.saving_usd),
+                usd(st.optimum_saving_usd),
+                usd(st.cost_usd()),
+                100.0 * st.cost_share_of_saving()
+            )));
+            if let Some(t) = tables::standard_table(s) {
+                b.push(Block::Table(t));
+            }
+            if let Some(f) = figures::standard_landscape(s)? {
+                b.push(f);
+            }
+            b.push(figures::standard_by_count(s)?);
+        }
+        None => b.push(Block::Paragraph(
+            "No single pack saves money on any vehicle, so there is no standard design.".into(),
+        )),
+    }
+    b.push(Block::Heading(2, "Paybacks and idle time".into()));
+    b.push(figures::payback_histogram(s)?);
+    b.push(figures::idle_scatter(s)?);
+    b.push(Block::Heading(2, "Method".into()));
+    b.push(Block::List(method(s)));
+    b.push(Block::Paragraph(format!(
+        "Files: `report.md`, `report.html`, `figures/*.svg`, `params.json` (every setting and price), and the CSVs {} (columns and units in docs/fleet.md). Evaluated by {}: {} design-days ({:.3e} design-steps) in {} evaluator calls.",
+        CSVS.iter().map(|(n, _)| format!("`{n}`")).collect::<Vec<_>>().join(", "),
+        s.source,
+        s.stats.pairs,
+        s.stats.design_steps as f64,
+        s.stats.calls
+    )));
+    Ok(b)
+}
+
+fn known_entry(e: &str) -> bool {
+    matches!(e, "report.md" | "report.html" | "params.json" | "figures")
+        || CSVS.iter().any(|(n, _)| *n == e)
+        || e.strip_prefix("figures/")
+            .is_some_and(|f| f.ends_with(".svg") && !f.contains('/'))
+}
+
+/// Checks, before any work, that `out` may receive a fleet report: absent, empty, or a fleet
+/// report raps wrote with nothing added by hand.
+pub fn check_out(out: &Path) -> Result<crate::fsio::marker::DirState, FsError> {
+    let kind = crate::fsio::marker::Kind {
+        name: MARKER_KIND,
+        known: &known_entry,
+        signed: &|_| false,
+    };
+    crate::fsio::marker::check_replaceable(out, &kind, "the fleet report")
+}
+
+/// Writes the report folder `out` atomically ([`crate::fsio::replace_dir`]).
+pub fn write(s: &FleetStudy, generated: &str, out: &Path) -> Result<()> {
+    check_out(out)?;
+    let blocks = blocks(s, generated)?;
+    let params = serde_json::json!({
+        "raps_version": env!("CARGO_PKG_VERSION"),
+        "manifest": s.manifest,
+        "name": s.name,
+        "config": s.config,
+        "grid_designs": s.grid_designs,
+        "generators": s.generator_names,
+        "fuel_prices_usd_per_l": s.fuel_prices,
+        "electricity_usd_per_kwh": s.electricity_usd_per_kwh,
+        "horizon_years": s.horizon_years,
+        "days_per_year": s.days_per_year,
+        "budget_usd": s.plan.budget_usd,
+        "knapsack_resolution_usd": s.plan.resolution_usd,
+        "days": s.survey.days,
+        "fingerprint": s.survey.fingerprint,
+        "source": s.source,
+        "evaluation": s.stats,
+    });
+    let params = serde_json::to_string_pretty(&params).expect("params serialise");
+    let title = format!("RAPS fleet study: {}", s.name);
+    crate::fsio::replace_dir(out, |tmp| -> Result<()> {
+        crate::fsio::create_dir_all(&tmp.join("figures"))?;
+        let put = |rel: &str, bytes: &[u8]| -> Result<()> {
+            let p = tmp.join(rel);
+            std::fs::write(&p, bytes).map_err(|e| FsError::new("writing", &p, e))?;
+            Ok(())
+        };
+        for b in &blocks {
+            if let Block::Figure { file, svg, .. } = b {
+                put(&format!("figures/{file}"), svg.as_bytes())?;
+            }
+        }
+        put("report.md", markdown(&blocks).as_bytes())?;
+        put("report.html", html(&title, &blocks).as_bytes())?;
+        for (name, f) in CSVS {
+            put(name, f(s).as_bytes())?;
+        }
+        put("params.json", params.as_bytes())?;
+        crate::fsio::marker::seal(tmp, MARKER_KIND)?;
+        Ok(())
+    })
+}

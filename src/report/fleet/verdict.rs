@@ -1,0 +1,278 @@
+//! The fleet report's opening: the verdict in plain words ([`verdict`]).
+//!
+//! The lead sentence answers the budget question (what the plan within the capital budget
+//! equips and saves); the bullets answer the others: which vehicles should get a RAPS,
+//! standard or per-vehicle designs and what standardising costs, the fleet's fuel and CO₂,
+//! the payback spread, and the break-even fuel prices. "Saves" is the saving over the
+//! horizon after the RAPS has paid for itself (the conventional van's cost − J); per year it
+//! is the fuel saving less the plug-in electricity.
+
+use super::super::doc::Block;
+use super::super::format::{per_l, usd, years};
+use crate::fleet::Fuel;
+use crate::fleet::analysis::FleetStudy;
+use crate::fleet::analysis::vehicle::VehicleResult;
+
+/// A vehicle count: whole numbers plainly, shares with one decimal.
+pub fn count(x: f64) -> String {
+    let x = x + 0.0; // no "-0"
+    if (x - x.round()).abs() < 1e-9 {
+        format!("{x:.0}")
+    } else {
+        format!("{x:.1}")
+    }
+}
+
+/// "vehicle"/"vehicles" for a count.
+fn vehicles_word(x: f64) -> &'static str {
+    if (x - 1.0).abs() < 1e-9 {
+        "vehicle"
+    } else {
+        "vehicles"
+    }
+}
+
+/// `van01`, or `city-pool ×12` for an entry standing for several vehicles.
+pub fn entry_name(r: &VehicleResult) -> String {
+    if (r.weight - 1.0).abs() < 1e-9 {
+        r.id.clone()
+    } else {
+        format!("{} ×{}", r.id, count(r.weight))
+    }
+}
+
+/// A list of names, at most `n` then "and k more".
+fn names(items: &[String], n: usize) -> String {
+    if items.len() <= n {
+        items.join(", ")
+    } else {
+        format!("{} and {} more", items[..n].join(", "), items.len() - n)
+    }
+}
+
+/// The lead: the plan under the budget.
+fn lead(s: &FleetStudy) -> String {
+    let p = &s.plan;
+    let e = s.totals.scenarios.last();
+    let total = s.totals.vehicles;
+    let equipped: f64 = p.picks.iter().map(|k| k.units).sum();
+    let per_year = e.map(|e| e.net_saving_usd_per_year).unwrap_or(0.0);
+    let horizon = format!("{} years", trim(s.horizon_years));
+    if equipped <= 0.0 {
+        return match p.budget_usd {
+            Some(b) if b > 0.0 => format!(
+                "**No vehicle of the fleet's {} can be equipped with a RAPS that pays back within {horizon} for the {} budget.**",
+                count(total),
+                usd(b)
+            ),
+            _ => format!(
+                "**No RAPS design pays back within {horizon} on any of the fleet's {} {}.**",
+                count(total),
+                vehicles_word(total)
+            ),
+        };
+    }
+    let first: Vec<String> = p
+        .picks
+        .iter()
+        .take(3)
+        .map(|k| {
+            let r = &s.vehicles[k.vehicle];
+            if (r.weight - 1.0).abs() < 1e-9 {
+                r.id.clone()
+            } else {
+                format!("{} of {} {}", count(k.units), count(r.weight), r.id)
+            }
+        })
+        .collect();
+    let within = match p.budget_usd {
+        Some(b) => format!("within the {} budget", usd(b)),
+        None => "(the manifest sets no capital budget)".into(),
+    };
+    format!(
+        "**Equipping {} of {} {} {within} saves {} over {horizon}** ({} a year in fuel less electricity) for {} of RAPS; first in line: {}.",
+        count(equipped),
+        count(total),
+        vehicles_word(total),
+        usd(p.saving_usd),
+        usd(per_year),
+        usd(p.capex_usd),
+        first.join(", ")
+    )
+}
+
+/// A number without trailing zeros: `5`, `2.5`.
+pub fn trim(x: f64) -> String {
+    let t = format!("{x:.2}");
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// Which vehicles should get a RAPS.
+fn which(s: &FleetStudy) -> String {
+    let worth: Vec<&VehicleResult> = s.vehicles.iter().filter(|r| r.worth_equipping()).collect();
+    let not: Vec<String> = s
+        .vehicles
+        .iter()
+        .filter(|r| !r.worth_equipping())
+        .map(|r| match r.optimum() {
+            None => format!("{} (no feasible design)", entry_name(r)),
+            Some(b) => format!("{} (best {})", entry_name(r), usd(b.saving_usd)),
+        })
+        .collect();
+    let w: f64 = worth.iter().map(|r| r.weight).sum();
+    let mut t = format!(
+        "**Which vehicles:** {} of {} {} save money with a RAPS over the horizon",
+        count(w),
+        count(s.totals.vehicles),
+        vehicles_word(s.totals.vehicles)
+    );
+    if !not.is_empty() {
+        t += &format!("; not worth it: {}", names(&not, 4));
+    }
+    t + "."
+}
+
+/// Standard or per-vehicle designs.
+fn standard(s: &FleetStudy) -> String {
+    let Some(st) = &s.standard else {
+        return "**Standard or per-vehicle:** no single pack saves money on any vehicle.".into();
+    };
+    let fitted: f64 = st
+        .vehicles
+        .iter()
+        .zip(&s.vehicles)
+        .filter(|(v, _)| v.equipped)
+        .map(|(_, r)| r.weight)
+        .sum();
+    format!(
+        "**Standard or per-vehicle:** each vehicle's own optimum saves {} over the horizon; the standard pack **{}** (with each vehicle's best generator), fitted on the {} {} where it pays, saves {}: standardising costs **{}**, {:.1} % of the per-vehicle saving ({:.2} % of the fleet's total cost J).",
+        usd(st.optimum_saving_usd),
+        st.words(),
+        count(fitted),
+        vehicles_word(fitted),
+        usd(st.saving_usd),
+        usd(st.cost_usd()),
+        100.0 * st.cost_share_of_saving(),
+        100.0 * st.cost_share_of_j()
+    )
+}
+
+/// Fuel, CO₂ and capex of the per-vehicle optima; the payback spread.
+fn fleet(s: &FleetStudy) -> String {
+    let t = &s.totals;
+    let Some(opt) = t.scenarios.first() else {
+        return String::new();
+    };
+    let conv: f64 = t.conventional_fuel_l_per_year.values().sum();
+    let saved: f64 = opt.fuel_saved_l_per_year.values().sum();
+    let co2: f64 = opt.co2_saved_t_per_year.values().sum();
+    let mut pb: Vec<f64> = t
+        .paybacks
+        .iter()
+        .map(|p| p.2)
+        .filter(|p| p.is_finite())
+        .collect();
+    pb.sort_by(f64::total_cmp);
+    let spread = match (pb.first(), pb.last()) {
+        (Some(a), Some(b)) => format!(
+            "; paybacks from {} to {} years (median {})",
+            years(*a),
+            years(*b),
+            years(pb[pb.len() / 2])
+        ),
+        _ => String::new(),
+    };
+    let by_fuel: Vec<String> = Fuel::ALL
+        .iter()
+        .filter(|f| {
+            t.conventional_fuel_l_per_year
+                .get(f)
+                .is_some_and(|l| *l > 0.0)
+        })
+        .map(|f| {
+            format!(
+                "{} {:.1} t",
+                f.as_str(),
+                opt.co2_saved_t_per_year.get(f).copied().unwrap_or(0.0)
+            )
+        })
+        .collect();
+    format!(
+        "**Fleet totals** (each vehicle's optimum where it pays): fuel {} → {} L/yr ({}), CO₂ −{:.1} t/yr ({}); capex {}{spread}.",
+        thousands(conv),
+        thousands(conv - saved),
+        signed_pct(if conv > 0.0 {
+            -100.0 * saved / conv
+        } else {
+            0.0
+        }),
+        co2,
+        by_fuel.join(", "),
+        usd(opt.capex_usd)
+    )
+}
+
+/// `−28.0 %`, `+1.2 %`, `0.0 %`.
+fn signed_pct(x: f64) -> String {
+    let t = format!("{:.1}", x.abs());
+    if t == "0.0" {
+        "0.0 %".into()
+    } else if x < 0.0 {
+        format!("−{t} %")
+    } else {
+        format!("+{t} %")
+    }
+}
+
+/// Whole numbers with thousands separators.
+pub fn thousands(x: f64) -> String {
+    usd(x).trim_start_matches('$').replace("−$", "−")
+}
+
+/// Break-even fuel prices.
+fn break_even(s: &FleetStudy) -> Option<String> {
+    let mut be: Vec<(f64, &VehicleResult)> = s
+        .vehicles
+        .iter()
+        .filter_map(|r| {
+            r.optimum()
+                .and_then(|b| b.break_even_usd_per_l)
+                .map(|p| (p, r))
+        })
+        .collect();
+    if be.is_empty() {
+        return None;
+    }
+    be.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (lo, hi) = (be[0], be[be.len() - 1]);
+    let prices: Vec<String> = s
+        .fuel_prices
+        .iter()
+        .map(|(f, p)| format!("{} {}", f, per_l(*p)))
+        .collect();
+    Some(if be.len() == 1 {
+        format!(
+            "**Break-even fuel price:** {} for {} (today: {}).",
+            per_l(lo.0),
+            entry_name(lo.1),
+            prices.join(", ")
+        )
+    } else {
+        format!(
+            "**Break-even fuel price** of each vehicle's optimum: from {} ({}) to {} ({}); today: {}.",
+            per_l(lo.0),
+            entry_name(lo.1),
+            per_l(hi.0),
+            entry_name(hi.1),
+            prices.join(", ")
+        )
+    })
+}
+
+/// The verdict box.
+pub fn verdict(s: &FleetStudy) -> Block {
+    let mut items = vec![which(s), standard(s), fleet(s)];
+    items.extend(break_even(s));
+    let list: String = items.iter().map(|i| format!("- {i}\n")).collect();
+    Block::Callout(format!("{}\n\n{list}", lead(s)))
+}

@@ -1,0 +1,160 @@
+//! Scatter plots ([`Scatter`], drawn by [`draw_scatter`]): points in groups (a colour and a
+//! legend entry each), markers sized by a weight (e.g. the vehicles a fleet entry stands
+//! for), an optional label beside each point, and a dashed zero line when the y range
+//! crosses zero.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::PlotError;
+use super::axes::{
+    self, Axis, FONT, LABEL_PX, X_LABEL_AREA, Y_LABEL_AREA, min_max, padded, palette, tick_target,
+};
+use super::legend::{self, Entry, Swatch};
+
+/// One point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScatterPoint {
+    pub x: f64,
+    pub y: f64,
+    /// Index into [`Scatter::groups`].
+    pub group: usize,
+    /// Marker area ∝ weight (1 = the smallest marker).
+    pub weight: f64,
+    /// Written beside the point (empty: none).
+    pub label: String,
+}
+
+/// A scatter plot.
+#[derive(Debug, Clone, Copy)]
+pub struct Scatter<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    /// Group names (legend), in colour order.
+    pub groups: &'a [String],
+    pub points: &'a [ScatterPoint],
+}
+
+/// Marker radius of a point of `weight`, px: 4 px for 1, growing with √weight, at most 14.
+fn radius(weight: f64) -> i32 {
+    (4.0 * weight.max(1.0).sqrt()).clamp(4.0, 14.0).round() as i32
+}
+
+/// Draws `o` on `area`: title, legend column on the right, the chart in the rest.
+pub fn draw_scatter<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    o: &Scatter<'_>,
+) -> Result<(), PlotError> {
+    let pts: Vec<&ScatterPoint> = o
+        .points
+        .iter()
+        .filter(|p| p.x.is_finite() && p.y.is_finite())
+        .collect();
+    let entries: Vec<Entry> = o
+        .groups
+        .iter()
+        .enumerate()
+        .map(|(i, g)| Entry::new(g.clone(), Swatch::Marker(palette(i))))
+        .collect();
+    let body = axes::title(area, o.title)?;
+    let (chart_area, legend_area) = legend::split_right(&body, &entries);
+    if let Some(l) = &legend_area {
+        legend::draw_column(l, &entries, 10)?;
+    }
+    let xr = match min_max(pts.iter().map(|p| p.x)) {
+        Some((lo, hi)) => padded(lo, hi, 0.08),
+        None => (0.0, 1.0),
+    };
+    let yr = match min_max(pts.iter().map(|p| p.y).chain([0.0])) {
+        Some((lo, hi)) => padded(lo, hi, 0.1),
+        None => (0.0, 1.0),
+    };
+    let (w, h) = chart_area.dim_in_pixel();
+    let x_axis = Axis::linear(
+        xr.0,
+        xr.1,
+        tick_target(w.saturating_sub(Y_LABEL_AREA + 20), 90),
+        false,
+    );
+    let y_axis = Axis::linear(
+        yr.0,
+        yr.1,
+        tick_target(h.saturating_sub(X_LABEL_AREA + 20), 45),
+        false,
+    );
+    let mut chart = ChartBuilder::on(&chart_area)
+        .margin(10)
+        .margin_right(16)
+        .x_label_area_size(X_LABEL_AREA)
+        .y_label_area_size(Y_LABEL_AREA)
+        .build_cartesian_2d(x_axis.coord(), y_axis.coord())?;
+    let xf = |v: &f64| x_axis.label(*v);
+    let yf = |v: &f64| y_axis.label(*v);
+    axes::mesh(&mut chart, o.x_label, o.y_label, &xf, &yf, true)?;
+    if yr.0 < 0.0 && yr.1 > 0.0 {
+        chart.draw_series(DashedLineSeries::new(
+            vec![(x_axis.lo, 0.0), (x_axis.hi, 0.0)],
+            8,
+            5,
+            RGBColor(60, 60, 60).stroke_width(1),
+        ))?;
+    }
+    if pts.is_empty() {
+        return axes::no_data_note(&chart.plotting_area().strip_coord_spec());
+    }
+    // Heavier points first, so that small ones stay visible on top.
+    let mut order = pts.clone();
+    order.sort_by(|a, b| b.weight.total_cmp(&a.weight));
+    for p in &order {
+        let c = palette(p.group);
+        chart.draw_series(std::iter::once(Circle::new(
+            (p.x, p.y),
+            radius(p.weight),
+            c.mix(0.75).filled(),
+        )))?;
+        chart.draw_series(std::iter::once(Circle::new(
+            (p.x, p.y),
+            radius(p.weight),
+            c.stroke_width(1),
+        )))?;
+    }
+    let (pw, _) = chart.plotting_area().dim_in_pixel();
+    let (bx, by) = chart_area.get_base_pixel();
+    for p in &pts {
+        if p.label.is_empty() {
+            continue;
+        }
+        let (px, py) = chart.backend_coord(&(p.x, p.y));
+        let r = radius(p.weight);
+        let tw = axes::text_width(&p.label, LABEL_PX) as i32;
+        let right_edge = chart.plotting_area().get_base_pixel().0 + pw as i32;
+        let x = if px + r + 4 + tw > right_edge {
+            px - r - 4 - tw
+        } else {
+            px + r + 4
+        };
+        let font = (FONT, LABEL_PX).into_font().color(&RGBColor(50, 50, 50));
+        chart_area.draw(&Text::new(
+            p.label.clone(),
+            (x - bx, py - by - LABEL_PX as i32 / 2),
+            font,
+        ))?;
+    }
+    Ok(())
+}
+
+/// Draws [`Scatter`] `o` on an SVG of `size` (points with a group outside `o.groups` are an
+/// error).
+pub fn scatter(o: &Scatter<'_>, size: super::Size) -> Result<String, PlotError> {
+    if let Some(p) = o.points.iter().find(|p| p.group >= o.groups.len().max(1)) {
+        return Err(PlotError::Input(format!(
+            "scatter: point ({}, {}) names group {} of {}",
+            p.x,
+            p.y,
+            p.group,
+            o.groups.len()
+        )));
+    }
+    super::render(size, |area| draw_scatter(area, o))
+}

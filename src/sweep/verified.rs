@@ -1,0 +1,657 @@
+//! The verified-CSV machinery every raps sweep shares, whatever its rows: `raps sweep`'s
+//! (designs × cycles, [`super::run::CsvSink`], [`super::merge`]) and `raps fleet sweep`'s
+//! ((vehicle, day, generator, design), `crate::fleet::sweep`).
+//!
+//! - [`Partial`]: rows streamed to `OUT.partial` under the output's lock, with a manifest
+//!   (`OUT.partial.json`, any [`Tracked`] record) rewritten atomically after each chunk that
+//!   records rows, bytes and the blake3 hash so far; [`Partial::open`] resumes an
+//!   interrupted file only once its first `bytes` prove to be what the manifest says (rows
+//!   of an unfinished chunk after them are checked and dropped); [`Partial::finish`] writes
+//!   the summary and renames the file to `OUT`.
+//! - [`build_merged`] and [`install`]: shards joined into one file from rows that were each
+//!   checked ([`Rows`]), with every shard's rows, range, size and hash compared with what its
+//!   summary says, and nothing in place until all of it passed.
+//! - [`check_out`]: `OUT` may be written only when absent or a CSV whose summary records its
+//!   exact size and hash.
+
+use super::SweepError;
+use super::record::{self, Part, hex};
+use super::run::{manifest_path, partial_path, summary_path};
+use crate::fsio::{FsError, OutputLock, write_atomic};
+use serde::Serialize;
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, Read, Seek, Write};
+use std::path::{Path, PathBuf};
+
+type Result<T, E = SweepError> = std::result::Result<T, E>;
+
+/// What the machinery needs of a manifest (the rest is the sweep's own).
+pub trait Tracked: Serialize {
+    /// First, next and end index of the range (`start ≤ next ≤ end`).
+    fn span(&self) -> (u64, u64, u64);
+    /// Bytes of the partial file up to the last checkpoint, and their blake3 hash (hex).
+    fn written(&self) -> (u64, &str);
+    /// Moves on: `indices` more indices done, `rows` and `bytes` more written, the new hash.
+    fn advance(&mut self, indices: u64, rows: u64, bytes: u64, hash: String);
+    /// What evaluated each range.
+    fn parts_mut(&mut self) -> &mut Vec<Part>;
+}
+
+/// How [`Partial::open`] found the output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Opened {
+    /// A new sweep (a fresh partial file).
+    Fresh,
+    /// An interrupted sweep, resumed at index `from`; `dropped_bytes` of an unfinished chunk
+    /// after the last checkpoint were cut off.
+    Resumed { from: u64, dropped_bytes: u64 },
+}
+
+/// Everything [`Partial::open`] needs to know about a sweep.
+pub struct OpenSpec<'a, M> {
+    pub out: &'a Path,
+    /// Discard an unfinished sweep instead of resuming it.
+    pub restart: bool,
+    /// The header line (with its newline).
+    pub header: Vec<u8>,
+    /// Fields per row.
+    pub columns: usize,
+    /// The manifest of a new sweep (its bytes and hash are set from the header).
+    pub fresh: M,
+    /// Reads and checks a manifest on disk.
+    pub load: &'a dyn Fn(&Path) -> Result<M>,
+    /// `Ok` when a manifest on disk belongs to this sweep, else the refusal.
+    pub same: &'a dyn Fn(&M) -> Result<()>,
+    /// `Ok` when `out` may be written ([`check_out`]).
+    pub check_out: &'a dyn Fn(&Path) -> Result<()>,
+    /// The indices in messages (`designs`).
+    pub what: &'a str,
+}
+
+/// A partial CSV being written (see the module documentation).
+pub struct Partial {
+    out: PathBuf,
+    file: BufWriter<File>,
+    hasher: blake3::Hasher,
+    _lock: OutputLock,
+}
+
+impl Partial {
+    /// Opens a sweep at `spec.out`: takes its lock, checks that it may be written, then
+    /// resumes a matching interrupted sweep (unless `restart`) or starts a new one.
+    pub fn open<M: Tracked>(spec: OpenSpec<'_, M>) -> Result<(Partial, M, Opened)> {
+        let out = spec.out;
+        let lock = OutputLock::acquire(out)?;
+        // Temporaries of a run that was killed (only this run can be writing them now).
+        for p in [out.to_path_buf(), manifest_path(out), summary_path(out)] {
+            crate::fsio::clean_stale(&p)?;
+        }
+        (spec.check_out)(out)?;
+        let part = partial_path(out);
+        let man = manifest_path(out);
+        if !spec.restart && man.exists() {
+            let m = (spec.load)(&man).map_err(|e| {
+                SweepError::Refused(format!(
+                    "{e}; pass --restart to discard the unfinished sweep at {}",
+                    part.display()
+                ))
+            })?;
+            (spec.same)(&m)?;
+            let (start, next, _) = m.span();
+            if part.exists() {
+                return Self::resume(out, m, spec.columns, lock);
+            }
+            if next != start {
+                return Err(SweepError::data(
+                    &part,
+                    format!(
+                        "missing, but its manifest {} records {} {}..{} in it; pass --restart to start the sweep again",
+                        man.display(),
+                        spec.what,
+                        start,
+                        next
+                    ),
+                ));
+            }
+        } else if !spec.restart && part.exists() {
+            return Err(SweepError::Refused(format!(
+                "{} exists without its manifest {}: raps did not write it, or it was interrupted before its first checkpoint; pass --restart to discard it",
+                part.display(),
+                man.display()
+            )));
+        }
+        Self::start(out, spec.fresh, &spec.header, lock)
+    }
+
+    fn start<M: Tracked>(
+        out: &Path,
+        mut m: M,
+        header: &[u8],
+        lock: OutputLock,
+    ) -> Result<(Partial, M, Opened)> {
+        let part = partial_path(out);
+        let mut hasher = blake3::Hasher::new();
+        hasher.update(header);
+        m.advance(0, 0, header.len() as u64, hex(&hasher));
+        // The manifest first: a partial file never exists without one.
+        let man = manifest_path(out);
+        write_atomic(&man, json(&m).as_bytes())?;
+        let created = (|| -> Result<BufWriter<File>, FsError> {
+            let mut f = File::create(&part).map_err(|e| FsError::new("creating", &part, e))?;
+            f.write_all(header)
+                .map_err(|e| FsError::new("writing", &part, e))?;
+            f.sync_data()
+                .map_err(|e| FsError::new("syncing", &part, e))?;
+            Ok(BufWriter::with_capacity(1 << 20, f))
+        })();
+        let file = match created {
+            Ok(f) => f,
+            Err(e) => {
+                let _ = std::fs::remove_file(&part);
+                let _ = std::fs::remove_file(&man);
+                return Err(e.into());
+            }
+        };
+        let p = Partial {
+            out: out.to_path_buf(),
+            file,
+            hasher,
+            _lock: lock,
+        };
+        Ok((p, m, Opened::Fresh))
+    }
+
+    fn resume<M: Tracked>(
+        out: &Path,
+        m: M,
+        columns: usize,
+        lock: OutputLock,
+    ) -> Result<(Partial, M, Opened)> {
+        let part = partial_path(out);
+        let man = manifest_path(out);
+        let restart = "pass --restart to start the sweep again";
+        let (bytes, hash) = m.written();
+        let len = std::fs::metadata(&part)
+            .map_err(|e| FsError::new("reading", &part, e))?
+            .len();
+        if len < bytes {
+            return Err(SweepError::data(
+                &part,
+                format!(
+                    "shorter ({len} bytes) than its manifest {} records ({bytes} bytes): it was damaged or replaced; {restart}",
+                    man.display(),
+                ),
+            ));
+        }
+        let (hasher, _) = record::hash_file(&part, Some(bytes))?;
+        if hex(&hasher) != hash {
+            return Err(SweepError::data(
+                &part,
+                format!(
+                    "its first {bytes} bytes do not match the hash in its manifest {}: it was edited since raps wrote it; {restart}",
+                    man.display()
+                ),
+            ));
+        }
+        check_tail(&part, &m, columns, len, restart)?;
+        let f = OpenOptions::new()
+            .write(true)
+            .open(&part)
+            .map_err(|e| FsError::new("opening", &part, e))?;
+        // Rows written after the last checkpoint (an interrupted chunk) are dropped.
+        f.set_len(bytes)
+            .map_err(|e| FsError::new("truncating", &part, e))?;
+        let mut file = BufWriter::with_capacity(1 << 20, f);
+        file.seek(std::io::SeekFrom::End(0))
+            .map_err(|e| FsError::new("seeking in", &part, e))?;
+        let opened = Opened::Resumed {
+            from: m.span().1,
+            dropped_bytes: len - bytes,
+        };
+        let p = Partial {
+            out: out.to_path_buf(),
+            file,
+            hasher,
+            _lock: lock,
+        };
+        Ok((p, m, opened))
+    }
+
+    /// The output (`OUT`, not the partial file).
+    pub fn out(&self) -> &Path {
+        &self.out
+    }
+
+    /// Records that `backend` on `device` evaluates from here on (see
+    /// [`super::run::CsvSink::begin`]).
+    pub fn begin<M: Tracked>(
+        &mut self,
+        m: &mut M,
+        backend: &str,
+        device: &str,
+        allow_mixed: bool,
+    ) -> Result<()> {
+        let next = m.span().1;
+        match m.parts_mut().last_mut() {
+            Some(p) if p.backend == backend && (backend != "gpu" || p.device == device) => {
+                p.device = device.to_string();
+                return Ok(());
+            }
+            Some(p) if !allow_mixed => {
+                return Err(SweepError::Refused(format!(
+                    "{} was started on the {} backend ({}), not {backend} ({device}): float32 (GPU) and float64 (CPU) rows would be mixed in one file; resume with --backend {}, pass --allow-mixed-backends to mix them (the summary records which designs each produced), or --restart",
+                    partial_path(&self.out).display(),
+                    p.backend,
+                    p.device,
+                    p.backend
+                )));
+            }
+            _ => {}
+        }
+        m.parts_mut().push(Part {
+            start: next,
+            end: next,
+            backend: backend.into(),
+            device: device.into(),
+        });
+        self.checkpoint(m)
+    }
+
+    /// Appends `buf` (whole rows) holding `indices` more indices in `rows` rows, and
+    /// checkpoints.
+    pub fn append<M: Tracked>(
+        &mut self,
+        m: &mut M,
+        indices: u64,
+        rows: u64,
+        buf: &[u8],
+    ) -> Result<()> {
+        let part = partial_path(&self.out);
+        self.file
+            .write_all(buf)
+            .map_err(|e| FsError::new("writing", &part, e))?;
+        self.hasher.update(buf);
+        let first = m.span().1;
+        m.advance(indices, rows, buf.len() as u64, hex(&self.hasher));
+        let next = m.span().1;
+        match m.parts_mut().last_mut() {
+            Some(p) => p.end = next,
+            None => m.parts_mut().push(Part {
+                start: first,
+                end: next,
+                backend: "unknown".into(),
+                device: "not recorded".into(),
+            }),
+        }
+        self.checkpoint(m)
+    }
+
+    /// Flushes and syncs the partial file, then rewrites the manifest atomically.
+    pub fn checkpoint<M: Tracked>(&mut self, m: &M) -> Result<()> {
+        let part = partial_path(&self.out);
+        self.file
+            .flush()
+            .map_err(|e| FsError::new("writing", &part, e))?;
+        self.file
+            .get_ref()
+            .sync_data()
+            .map_err(|e| FsError::new("syncing", &part, e))?;
+        Ok(write_atomic(&manifest_path(&self.out), json(m).as_bytes())?)
+    }
+
+    /// Finishes: checks the range is done, writes `summary` (JSON) beside `OUT`, renames the
+    /// partial file to `OUT`, removes the manifest and releases the lock.
+    pub fn finish<M: Tracked>(mut self, m: &M, summary: &str) -> Result<()> {
+        self.checkpoint(m)?;
+        let (_, next, end) = m.span();
+        if next != end {
+            return Err(SweepError::Refused(format!(
+                "sweep not finished: next index {next} of {end}"
+            )));
+        }
+        let part = partial_path(&self.out);
+        let out = self.out.clone();
+        write_atomic(&summary_path(&out), summary.as_bytes())?;
+        std::fs::rename(&part, &out)
+            .map_err(|e| FsError::new(format!("renaming {} to", part.display()), &out, e))?;
+        crate::fsio::sync_dir(crate::fsio::parent_dir(&out))?;
+        std::fs::remove_file(manifest_path(&out))
+            .map_err(|e| FsError::new("removing", manifest_path(&out), e))?;
+        Ok(())
+    }
+
+    /// Gives up a sweep that has not evaluated anything yet (see
+    /// [`super::run::CsvSink::discard_if_empty`]).
+    pub fn discard_if_empty<M: Tracked>(self, m: &M, rows: u64) {
+        let (start, next, _) = m.span();
+        if rows == 0 && next == start {
+            let _ = std::fs::remove_file(partial_path(&self.out));
+            let _ = std::fs::remove_file(manifest_path(&self.out));
+        }
+    }
+}
+
+fn json<M: Serialize>(m: &M) -> String {
+    serde_json::to_string(m).expect("a manifest serialises")
+}
+
+/// Rows after the last checkpoint (`len` > the manifest's bytes) may only be the start of
+/// the chunk that was being written: indices from `next` on, each row complete but perhaps
+/// the last.
+fn check_tail<M: Tracked>(
+    part: &Path,
+    m: &M,
+    columns: usize,
+    len: u64,
+    restart: &str,
+) -> Result<()> {
+    let (bytes, _) = m.written();
+    let (_, next, end) = m.span();
+    if len == bytes {
+        return Ok(());
+    }
+    let mut f = File::open(part).map_err(|e| FsError::new("opening", part, e))?;
+    f.seek(std::io::SeekFrom::Start(bytes))
+        .map_err(|e| FsError::new("seeking in", part, e))?;
+    let mut tail = Vec::new();
+    f.take(len - bytes)
+        .read_to_end(&mut tail)
+        .map_err(|e| FsError::new("reading", part, e))?;
+    let mut r = ::csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(&tail[..]);
+    let records: Vec<_> = r.records().collect();
+    // Without a final newline, the last record is the one the interruption cut off.
+    let cut = !tail.ends_with(b"\n");
+    for (i, rec) in records.iter().enumerate() {
+        if cut && i + 1 == records.len() {
+            break;
+        }
+        let ok = rec.as_ref().is_ok_and(|r| {
+            r.len() == columns
+                && r.get(0)
+                    .and_then(|s| s.parse::<u64>().ok())
+                    .is_some_and(|i| (next..end).contains(&i))
+        });
+        if !ok {
+            return Err(SweepError::data(
+                part,
+                format!(
+                    "after the last checkpoint ({bytes} bytes) it holds rows that raps did not write there (expected rows of designs {next}..{end}): it was edited or appended to; {restart}"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Checks that `out` may be written: absent, or a CSV raps wrote — its summary (read by
+/// `summary`, giving the recorded bytes and hash) matches the file, or an interrupted
+/// finish left the finished partial file whose manifest (read by `manifest`, giving whether
+/// it is finished and its hash) has the summary's hash.
+pub fn check_out(
+    out: &Path,
+    summary: &dyn Fn(&Path) -> Result<(u64, String)>,
+    manifest: &dyn Fn(&Path) -> Option<(bool, String)>,
+) -> Result<()> {
+    let refuse =
+        |why: String| SweepError::Refused(format!("refusing to write to {}: {why}", out.display()));
+    let text = out.to_string_lossy();
+    if out.file_name().is_none() || text.ends_with('/') || text.ends_with(std::path::MAIN_SEPARATOR)
+    {
+        return Err(refuse(
+            "it names a folder; name a CSV file, e.g. sweep.csv".into(),
+        ));
+    }
+    let meta = match std::fs::metadata(out) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(crate::fsio::FsError::new("reading", out, e).into()),
+    };
+    if meta.is_dir() {
+        return Err(refuse(format!(
+            "it is a folder; name a CSV file, e.g. {}",
+            out.join("sweep.csv").display()
+        )));
+    }
+    let sp = summary_path(out);
+    let (bytes, hash) = match summary(&sp) {
+        Ok(s) => s,
+        Err(e) => {
+            let why = if sp.exists() {
+                format!("its summary does not read back ({e})")
+            } else {
+                format!("there is no summary {}", sp.display())
+            };
+            return Err(refuse(format!(
+                "raps did not write it ({why}); move it away or choose another --out"
+            )));
+        }
+    };
+    if meta.len() == bytes {
+        let (h, _) = record::hash_file(out, None)?;
+        if record::hex(&h) == hash {
+            return Ok(());
+        }
+    }
+    // A finish interrupted after the summary was written and before the rename: the
+    // summary describes the finished partial file, which the resume will rename.
+    if partial_path(out).exists()
+        && let Some((true, h)) = manifest(&manifest_path(out))
+        && h == hash
+    {
+        return Ok(());
+    }
+    Err(refuse(format!(
+        "it does not match its summary {} (edited or replaced since raps wrote it); move it away or choose another --out",
+        sp.display()
+    )))
+}
+
+/// One shard to merge: its file and what its summary says.
+pub struct Piece<'a> {
+    pub path: &'a Path,
+    pub start: u64,
+    pub end: u64,
+    pub rows: u64,
+    pub bytes: u64,
+    pub hash: &'a str,
+}
+
+/// How the rows of a merge are checked.
+pub trait Rows {
+    /// The header's fields.
+    fn columns(&self) -> &[&str];
+    /// Rows per index (the sweep: one per cycle).
+    fn per_index(&self) -> u64;
+    /// Checks record `rec`, the `k`-th row of its index (0-based); returns the index it
+    /// holds, or what is wrong (with the field when one is to blame).
+    fn check(&mut self, rec: &::csv::StringRecord, k: u64) -> std::result::Result<u64, String>;
+}
+
+/// Hashes and counts what passes through.
+struct Hashing<T> {
+    inner: T,
+    hasher: blake3::Hasher,
+    bytes: u64,
+}
+
+impl<T> Hashing<T> {
+    fn new(inner: T) -> Self {
+        Hashing {
+            inner,
+            hasher: blake3::Hasher::new(),
+            bytes: 0,
+        }
+    }
+}
+
+impl<R: Read> Read for Hashing<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let k = self.inner.read(buf)?;
+        self.hasher.update(&buf[..k]);
+        self.bytes += k as u64;
+        Ok(k)
+    }
+}
+
+impl<W: Write> Write for Hashing<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let k = self.inner.write(buf)?;
+        self.hasher.update(&buf[..k]);
+        self.bytes += k as u64;
+        Ok(k)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+type Out = ::csv::Writer<Hashing<BufWriter<std::fs::File>>>;
+
+/// Writes the merged CSV of `pieces` (sorted by start) to `tmp`, checking every row with
+/// `rows`, that the pieces tile `0..total`, and each piece against its summary; returns the
+/// merged file's hash and size. The caller removes `tmp` on error.
+pub fn build_merged(
+    pieces: &[Piece<'_>],
+    total: u64,
+    tmp: &Path,
+    rows: &mut dyn Rows,
+) -> Result<(String, u64)> {
+    let file = std::fs::File::create(tmp).map_err(|e| FsError::new("creating", tmp, e))?;
+    let mut w: Out = super::csv::writer(Hashing::new(BufWriter::with_capacity(1 << 20, file)));
+    let w_err = |e: ::csv::Error| SweepError::from(FsError::new("writing", tmp, e.into()));
+    w.write_record(rows.columns()).map_err(w_err)?;
+    let mut at = 0u64;
+    for p in pieces {
+        let (start, end) = check_piece(p, &mut w, rows, tmp)?;
+        if start != at {
+            return Err(SweepError::data(
+                p.path,
+                format!(
+                    "shards do not tile the grid: expected one starting at design {at}, found designs {start}..{end}"
+                ),
+            ));
+        }
+        at = end;
+    }
+    if at != total {
+        return Err(SweepError::Refused(format!(
+            "shards cover designs 0..{at} of {total}: some shard is missing"
+        )));
+    }
+    let h = w
+        .into_inner()
+        .map_err(|e| FsError::new("writing", tmp, e.into_error()))?;
+    let (hasher, bytes) = (h.hasher, h.bytes);
+    let f = h
+        .inner
+        .into_inner()
+        .map_err(|e| FsError::new("writing", tmp, e.into_error()))?;
+    f.sync_all().map_err(|e| FsError::new("syncing", tmp, e))?;
+    Ok((hex(&hasher), bytes))
+}
+
+/// Reads one piece, checking every row and its summary's claims; copies its rows to `w`.
+/// Returns the index range its rows hold.
+fn check_piece(p: &Piece<'_>, w: &mut Out, rows: &mut dyn Rows, tmp: &Path) -> Result<(u64, u64)> {
+    let at_line = |line: u64| PathBuf::from(format!("{}:{line}", p.path.display()));
+    let f = std::fs::File::open(p.path).map_err(|e| FsError::new("opening", p.path, e))?;
+    let mut r = ::csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(Hashing::new(std::io::BufReader::with_capacity(1 << 20, f)));
+    let per = rows.per_index().max(1);
+    let mut n = 0u64;
+    let mut start = None;
+    let mut rec = ::csv::StringRecord::new();
+    let mut header = false;
+    loop {
+        let more = r.read_record(&mut rec).map_err(|e| {
+            let line = e.position().map(|q| q.line()).unwrap_or(0);
+            SweepError::data(at_line(line), format!("not a sweep CSV row: {e}"))
+        })?;
+        if !more {
+            break;
+        }
+        let line = rec.position().map(|q| q.line()).unwrap_or(0);
+        if !header {
+            if !rec.iter().eq(rows.columns().iter().copied()) {
+                return Err(SweepError::data(
+                    at_line(line),
+                    "expected the sweep CSV header (see docs/sweep-csv.md)",
+                ));
+            }
+            header = true;
+            continue;
+        }
+        let index = rows
+            .check(&rec, n % per)
+            .map_err(|e| SweepError::data(at_line(line), e))?;
+        let s0 = *start.get_or_insert(index);
+        let want = s0 + n / per;
+        if index != want {
+            return Err(SweepError::data(
+                at_line(line),
+                format!(
+                    "field `index`: expected design {want} (rows of a shard are contiguous), found {index}"
+                ),
+            ));
+        }
+        w.write_record(&rec)
+            .map_err(|e| FsError::new("writing", tmp, e.into()))?;
+        n += 1;
+    }
+    let reader = r.into_inner();
+    if !header {
+        return Err(SweepError::data(
+            p.path,
+            "empty: expected the sweep CSV header (see docs/sweep-csv.md)",
+        ));
+    }
+    if !n.is_multiple_of(per) {
+        return Err(SweepError::data(
+            p.path,
+            format!("ends in the middle of a design ({n} rows for {per} cycles): it is truncated"),
+        ));
+    }
+    let start = start.unwrap_or(p.start);
+    let end = start + n / per;
+    if (start, end) != (p.start, p.end) || n != p.rows {
+        return Err(SweepError::data(
+            p.path,
+            format!(
+                "holds designs {start}..{end} ({n} rows), but its summary says {}..{} ({} rows)",
+                p.start, p.end, p.rows
+            ),
+        ));
+    }
+    if reader.bytes != p.bytes || hex(&reader.hasher) != p.hash {
+        return Err(SweepError::data(
+            p.path,
+            format!(
+                "does not match the size and hash in its summary {} ({} bytes read, {} recorded): it was edited since raps wrote it",
+                summary_path(p.path).display(),
+                reader.bytes,
+                p.bytes
+            ),
+        ));
+    }
+    Ok((start, end))
+}
+
+/// Puts a merged file in place: writes `summary` beside `out`, renames `tmp` to `out`
+/// (removing `tmp` if that fails) and syncs the folder.
+pub fn install(tmp: &Path, out: &Path, summary: &str) -> Result<()> {
+    let installed = write_atomic(&summary_path(out), summary.as_bytes()).and_then(|()| {
+        std::fs::rename(tmp, out)
+            .map_err(|e| FsError::new(format!("renaming {} to", tmp.display()), out, e))
+    });
+    if let Err(e) = installed {
+        let _ = std::fs::remove_file(tmp);
+        return Err(e.into());
+    }
+    crate::fsio::sync_dir(crate::fsio::parent_dir(out))?;
+    Ok(())
+}
