@@ -37,7 +37,8 @@ pub struct Budget {
     /// The budget, $ (`None`: the manifest gives none; the plan is then every vehicle worth
     /// equipping).
     pub budget_usd: Option<f64>,
-    /// The budget the program ran with, $.
+    /// The largest budget of the curve, $: the budget or what the best option of every
+    /// vehicle costs, whichever is larger.
     pub solved_usd: f64,
     pub resolution_usd: f64,
     /// In retrofit order (saving per dollar, highest first).
@@ -62,9 +63,13 @@ pub fn budget(vehicles: &[VehicleResult], budget_usd: Option<f64>) -> Budget {
         .iter()
         .map(|g| g.choices.iter().map(|c| c.capex_usd).fold(0.0, f64::max))
         .sum();
-    let solved = budget_usd.unwrap_or(everything.ceil());
+    // The curve runs past the budget to what equipping everyone would cost.
+    let solved = budget_usd.map_or(everything, |b| b.max(everything)).ceil();
     let sol = knapsack::solve(groups, solved);
-    let plan = sol.plan();
+    let plan = match budget_usd {
+        Some(b) => sol.plan_at((b / sol.resolution_usd).floor() as usize),
+        None => sol.plan(),
+    };
     let mut picks: Vec<Pick> = plan
         .picks
         .iter()

@@ -1,5 +1,5 @@
 //! Scatter plots ([`Scatter`], drawn by [`draw_scatter`]): points in groups (a colour and a
-//! legend entry each), markers sized by a weight (e.g. the vehicles a fleet entry stands
+//! legend entry each, in a strip below the chart), markers sized by a weight (e.g. the vehicles a fleet entry stands
 //! for), an optional label beside each point, and a dashed zero line when the y range
 //! crosses zero.
 
@@ -8,9 +8,10 @@ use plotters::prelude::*;
 
 use super::PlotError;
 use super::axes::{
-    self, Axis, FONT, LABEL_PX, X_LABEL_AREA, Y_LABEL_AREA, min_max, padded, palette, tick_target,
+    self, Axis, FONT, LABEL_PX, LEGEND_PX, X_LABEL_AREA, Y_LABEL_AREA, min_max, padded, palette,
+    tick_target,
 };
-use super::legend::{self, Entry, Swatch};
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// One point.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,6 +37,63 @@ pub struct Scatter<'a> {
     pub points: &'a [ScatterPoint],
 }
 
+/// Legend rows of `(group, x offset)` wrapped to the width of `area`, and the split-off
+/// strip below the chart that holds them (none without groups).
+#[allow(clippy::type_complexity)]
+fn legend_below<'g, DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    groups: &'g [String],
+) -> (
+    DrawingArea<DB, Shift>,
+    Option<(DrawingArea<DB, Shift>, Vec<Vec<(usize, &'g str, i32)>>)>,
+) {
+    if groups.is_empty() {
+        return (area.clone(), None);
+    }
+    let (w, h) = area.dim_in_pixel();
+    let mut rows: Vec<Vec<(usize, &str, i32)>> = vec![Vec::new()];
+    let mut x = 0;
+    for (i, g) in groups.iter().enumerate() {
+        let dx = 18 + axes::text_width(g, LEGEND_PX) as i32 + 18;
+        if x + dx > w as i32 - 20 && x > 0 {
+            rows.push(Vec::new());
+            x = 0;
+        }
+        if let Some(r) = rows.last_mut() {
+            r.push((i, g.as_str(), x));
+        }
+        x += dx;
+    }
+    let strip = (rows.len() as u32 * ROW_PX + 8).min(h / 3);
+    let (chart, legend) = area.split_vertically(h.saturating_sub(strip));
+    (chart, Some((legend, rows)))
+}
+
+const ROW_PX: u32 = LEGEND_PX + 7;
+
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    rows: &[Vec<(usize, &str, i32)>],
+) -> Result<(), PlotError> {
+    let font = (FONT, LEGEND_PX)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    let (w, _) = area.dim_in_pixel();
+    for (k, row) in rows.iter().enumerate() {
+        let width = row.last().map_or(0, |(_, g, x)| {
+            x + 18 + axes::text_width(g, LEGEND_PX) as i32
+        });
+        let x0 = ((w as i32 - width) / 2).max(4);
+        let y = 4 + k as i32 * ROW_PX as i32 + ROW_PX as i32 / 2;
+        for &(i, g, x) in row {
+            area.draw(&Circle::new((x0 + x + 5, y), 5, palette(i).filled()))?;
+            area.draw(&Text::new(g.to_string(), (x0 + x + 16, y), font.clone()))?;
+        }
+    }
+    Ok(())
+}
+
 /// Marker radius of a point of `weight`, px: 4 px for 1, growing with √weight, at most 14.
 fn radius(weight: f64) -> i32 {
     (4.0 * weight.max(1.0).sqrt()).clamp(4.0, 14.0).round() as i32
@@ -51,16 +109,10 @@ pub fn draw_scatter<DB: DrawingBackend>(
         .iter()
         .filter(|p| p.x.is_finite() && p.y.is_finite())
         .collect();
-    let entries: Vec<Entry> = o
-        .groups
-        .iter()
-        .enumerate()
-        .map(|(i, g)| Entry::new(g.clone(), Swatch::Marker(palette(i))))
-        .collect();
     let body = axes::title(area, o.title)?;
-    let (chart_area, legend_area) = legend::split_right(&body, &entries);
-    if let Some(l) = &legend_area {
-        legend::draw_column(l, &entries, 10)?;
+    let (chart_area, legend_area) = legend_below(&body, o.groups);
+    if let Some((l, rows)) = &legend_area {
+        draw_legend(l, rows)?;
     }
     let xr = match min_max(pts.iter().map(|p| p.x)) {
         Some((lo, hi)) => padded(lo, hi, 0.08),
