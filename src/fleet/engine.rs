@@ -2,8 +2,8 @@
 //! [`Evaluator`] in large multi-case calls ([`Evaluator::evaluate_multi`]), streamed.
 //!
 //! The work has a global index ([`Layout`]): vehicles in manifest order, then each vehicle's
-//! days, then its generator options, then its designs — `index = offset(v) + (d·G_v + g)·D_v
-//! + j`. [`run`] evaluates any range of it: days stream from the manifest
+//! days, then its generator options, then its designs:
+//! `index = offset(v) + (d·G_v + g)·D_v + j`. [`run`] evaluates any range of it: days stream from the manifest
 //! ([`Fleet::days`]), [`EngineConfig::days_per_call`] of them are prepared and turned into
 //! cases at a time (one per generator option, in parallel), and the (case, design) pairs in
 //! index order are cut into calls of at most [`EngineConfig::pairs_per_call`]. Each call's

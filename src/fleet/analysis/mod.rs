@@ -303,8 +303,8 @@ pub fn run(
             "refining each optimum with GA and SA",
             Some(vehicles.len() as u64),
         );
-        for v in 0..vehicles.len() {
-            if let (Some(best), Some(ev)) = (vehicles[v].best.clone(), source.evaluator()) {
+        for (v, res) in vehicles.iter_mut().enumerate() {
+            if let (Some(best), Some(ev)) = (res.best.clone(), source.evaluator()) {
                 let r = refine::refine(
                     fleet,
                     &designs,
@@ -316,11 +316,11 @@ pub fn run(
                     ev,
                 )?;
                 if let Some(r) = &r {
-                    let mut cand = vehicles[v].options.clone();
+                    let mut cand = res.options.clone();
                     cand.push(r.best().clone());
-                    vehicles[v].options = vehicle::frontier(cand, cfg.options);
+                    res.options = vehicle::frontier(cand, cfg.options);
                 }
-                vehicles[v].refined = r;
+                res.refined = r;
             }
             progress.advance(1);
         }

@@ -24,8 +24,11 @@ type Result<T, E = ReportError> = std::result::Result<T, E>;
 /// Marker kind of a fleet report folder ([`crate::fsio::marker`]).
 pub const MARKER_KIND: &str = "fleet-study";
 
+/// Writes one CSV of the report.
+type CsvWriter = fn(&FleetStudy) -> String;
+
 /// Every CSV of the report, with its writer.
-const CSVS: [(&str, fn(&FleetStudy) -> String); 6] = [
+const CSVS: [(&str, CsvWriter); 6] = [
     ("vehicles.csv", csv::vehicles_csv),
     ("options.csv", csv::options_csv),
     ("plan.csv", csv::plan_csv),
