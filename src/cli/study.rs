@@ -58,6 +58,11 @@ pub struct StudyArgs {
     /// SA iteration limit.
     #[arg(long, default_value_t = 150)]
     pub sa_iterations: u32,
+    /// Leave out the re-optimisations of "What the conclusion depends on" (each factor of the
+    /// gap to the thesis alone and added up; about half a minute on the CPU backend of a
+    /// 2-core machine). The thesis-like fuels are still compared.
+    #[arg(long)]
+    pub no_depends: bool,
     /// Evaluator backend.
     #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
     pub backend: BackendArg,
@@ -91,6 +96,8 @@ impl StudyArgs {
                 .with_max_iterations(self.sa_iterations)
                 .with_seed(self.seed),
             chunk: d.chunk,
+            depends: !self.no_depends,
+            search: d.search,
         }
     }
 }

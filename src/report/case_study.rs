@@ -2,12 +2,14 @@
 //! `report.html`, `params.json` and CSV results, written to a folder atomically ([`write()`]).
 //!
 //! [`blocks`] lays the report out: the verdict and headline chart first ([`super::verdict`]),
-//! then per day the optimal designs, the optimisers against the grid and the figures
+//! what the conclusion depends on ([`super::depends`]) and the thesis-like preset beside the
+//! default ([`super::thesis_like`]), fuel, where the energy goes ([`super::energy`]), then per
+//! day the optimal designs, the optimisers against the grid and the figures
 //! ([`super::tables`], [`super::figures`]), and, where the thesis covers the study, why our
 //! numbers differ from it. The CSVs are written by [`super::csv`].
 
 use super::ReportError;
-pub use super::csv::{by_count_csv, convergence_csv, optima_csv};
+pub use super::csv::{by_count_csv, convergence_csv, depends_csv, ledger_csv, optima_csv};
 use super::doc::{Block, html, markdown};
 use super::figures::day_figures;
 use super::format::{day_phrase, objective, pretty_cycle};
@@ -101,6 +103,8 @@ relative difference Δ."
             )));
         }
     }
+    b.extend(super::depends::section(s)?);
+    b.extend(super::thesis_like::section(s));
     b.push(Block::Heading(
         2,
         if any_thesis {
@@ -111,6 +115,7 @@ relative difference Δ."
         .into(),
     ));
     b.push(Block::Table(fuel_table(s)));
+    b.extend(super::energy::section(s)?);
     for (c, &with_thesis) in s.cycles.iter().zip(&covered) {
         let name = pretty_cycle(&c.cycle);
         b.push(Block::Heading(
@@ -264,6 +269,8 @@ pub fn write(
         put("optima.csv", optima_csv(s).as_bytes())?;
         put("convergence.csv", convergence_csv(s).as_bytes())?;
         put("j_vs_banks.csv", by_count_csv(s).as_bytes())?;
+        put("ledger.csv", ledger_csv(s).as_bytes())?;
+        put("depends.csv", depends_csv(s).as_bytes())?;
         put("params.json", params.as_bytes())?;
         crate::fsio::marker::seal(tmp, MARKER_KIND)?;
         Ok(())

@@ -1,10 +1,12 @@
 //! The report's CSV files (columns documented in `docs/report-csv.md`): `optima.csv` (every
 //! optimum found: grid, GA and SA per bank and over all banks), `convergence.csv` (each
-//! optimiser's best and mean J per iteration) and `j_vs_banks.csv` (the best J at each bank
-//! count). Field names carry their units (`_usd`, `_kwh_per_day`, `_l_per_day`, `_years`,
+//! optimiser's best and mean J per iteration), `j_vs_banks.csv` (the best J at each bank
+//! count), `ledger.csv` (both vans' energy ledgers per day) and `depends.csv` (the optimum
+//! under each changed assumption). Field names carry their units (`_usd`, `_kwh_per_day`, `_l_per_day`, `_years`,
 //! `_pct`); flags are written as the bitmask and as names.
 
-use crate::sim::{Evaluation, flag};
+use crate::sim::{Evaluation, Ledger, flag};
+use crate::study::depends::Kind;
 use crate::study::{OptResult, Study, break_even_fuel_price};
 use std::fmt::Write as _;
 
@@ -142,6 +144,156 @@ pub fn by_count_csv(s: &Study) -> String {
                     n.feasible as u8
                 );
             }
+        }
+    }
+    o
+}
+
+/// Every term of a ledger with its name (the field name without `_j`), J, in the order of
+/// [`Ledger`]'s fields.
+pub fn ledger_terms(l: &Ledger) -> [(&'static str, f64); 30] {
+    [
+        ("fuel", l.fuel_j),
+        ("indicated_loss", l.indicated_loss_j),
+        ("friction", l.friction_j),
+        ("brake_work", l.brake_work_j),
+        ("braking_dissipated", l.braking_dissipated_j),
+        ("kinetic", l.kinetic_j),
+        ("aero", l.aero_j),
+        ("rolling", l.rolling_j),
+        ("grade", l.grade_j),
+        ("wheel_traction", l.wheel_traction_j),
+        ("wheel_braking", l.wheel_braking_j),
+        ("driveline_loss", l.driveline_loss_j),
+        ("engine_resistance", l.engine_resistance_j),
+        ("generator_shaft", l.generator_shaft_j),
+        ("free_shaft", l.free_shaft_j),
+        ("service_drive", l.service_drive_j),
+        ("service_drive_loss", l.service_drive_loss_j),
+        ("generator_electric", l.generator_electric_j),
+        ("generator_loss", l.generator_loss_j),
+        ("link_loss", l.link_loss_j),
+        ("power_electronics_loss", l.power_electronics_loss_j),
+        ("service", l.service_j),
+        ("service_undelivered", l.service_undelivered_j),
+        ("battery_charge", l.battery_charge_j),
+        ("battery_discharge", l.battery_discharge_j),
+        ("battery_chemical", l.battery_chemical_j),
+        ("battery_resistive", l.battery_resistive_j),
+        ("coulombic_loss", l.coulombic_loss_j),
+        ("soc_clamp", l.soc_clamp_j),
+        ("battery_store", l.battery_store_j),
+    ]
+}
+
+/// The header of `ledger.csv`.
+pub fn ledger_header() -> String {
+    let terms: Vec<String> = ledger_terms(&Ledger::default())
+        .iter()
+        .map(|(n, _)| format!("{n}_kwh_per_day"))
+        .collect();
+    format!(
+        "cycle,van,bank,banks,soc_low,soc_high,fuel_l_per_day,plug_in_kwh_per_day,{},closure_rel",
+        terms.join(",")
+    )
+}
+
+/// `ledger.csv`: per day, the conventional van's and the RAPS van's (with the day's
+/// optimum) energy ledger in kWh/day, and the largest identity residual relative to the fuel.
+pub fn ledger_csv(s: &Study) -> String {
+    let mut o = ledger_header() + "\n";
+    let e = &s.params.vehicle.engine;
+    let litres = |j: f64| j / (e.fuel_density_kgpl * e.lhv_mjpkg * 1e6);
+    for c in &s.cycles {
+        let l = &c.ledger;
+        let d = &l.design;
+        for (van, ledger, design, plug) in [
+            ("conventional", &l.conventional, None, 0.0),
+            ("raps", &l.raps, Some(d), l.plug_in_kwh),
+        ] {
+            let terms: Vec<String> = ledger_terms(ledger)
+                .iter()
+                .map(|(_, j)| num(j / 3.6e6, 6))
+                .collect();
+            let design = design.map_or(",,,".to_string(), |d| {
+                format!(
+                    "{},{},{},{}",
+                    s.bank_names[d.bank],
+                    d.banks,
+                    num(d.soc_low, 4),
+                    num(d.soc_high, 4)
+                )
+            });
+            let _ = writeln!(
+                o,
+                "{},{van},{design},{},{},{},{:.3e}",
+                c.cycle,
+                num(litres(ledger.fuel_j), 4),
+                num(plug, 4),
+                terms.join(","),
+                ledger.closure()
+            );
+        }
+    }
+    o
+}
+
+pub const DEPENDS_HEADER: &str = "cycle,kind,factors,changes,bank,banks,soc_low,soc_high,feasible,\
+idle_fuel_l_per_h,conventional_fuel_l_per_day,fuel_l_per_day,conventional_stop_fuel_l_per_day,\
+total_saving_usd,delta_total_saving_usd,net_payback_years,pays_back,designs";
+
+/// `depends.csv`: per covered day, the optimum under our default, each factor alone and the
+/// cumulative chain (`factors` and `changes` are `;`-separated; `changes` as
+/// `path=from→to`).
+pub fn depends_csv(s: &Study) -> String {
+    let mut o = format!("{DEPENDS_HEADER}\n");
+    for c in &s.cycles {
+        let Some(d) = &c.depends else { continue };
+        let base = d.default.best.costs.total_saving;
+        for sc in std::iter::once(&d.default)
+            .chain(&d.alone)
+            .chain(&d.cumulative)
+        {
+            let kind = match sc.kind {
+                Kind::Default => "default",
+                Kind::Alone => "alone",
+                Kind::Cumulative => "cumulative",
+            };
+            let factors: Vec<String> = sc
+                .factors
+                .iter()
+                .map(|f| format!("{} {}", f.name(), f.setting()))
+                .collect();
+            let changes: Vec<String> = sc
+                .changes
+                .iter()
+                .map(|ch| {
+                    let v = |x: &serde_json::Value| x.to_string().replace('"', "");
+                    format!("{}={}→{}", ch.path, v(&ch.from), v(&ch.to))
+                })
+                .collect();
+            let e = &sc.best;
+            let _ = writeln!(
+                o,
+                "{},{kind},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                c.cycle,
+                factors.join(";"),
+                changes.join(";"),
+                s.bank_names[e.design.bank],
+                e.design.banks,
+                num(e.design.soc_low, 4),
+                num(e.design.soc_high, 4),
+                e.feasible as u8,
+                num(sc.idle_fuel_lph, 4),
+                num(sc.conventional_fuel_l, 4),
+                num(e.fuel_l_per_day, 4),
+                num(sc.stop_fuel_l, 4),
+                num(e.costs.total_saving, 2),
+                num(e.costs.total_saving - base, 2),
+                num(e.costs.net_payback_years, 3),
+                sc.pays_back() as u8,
+                sc.designs
+            );
         }
     }
     o

@@ -1,16 +1,20 @@
 //! Reports: a document model rendered to Markdown and HTML ([`doc`]), SVG plots ([`plots`],
 //! plotters) and the case-study report ([`case_study`]): its verdict ([`verdict`]), tables
-//! ([`tables`]), figures ([`figures`]) and CSV files ([`csv`]), numbers written by
-//! [`format`](mod@format).
+//! ([`tables`]), figures ([`figures`]), what the conclusion depends on ([`depends`]), the
+//! thesis-like preset ([`thesis_like`]), where the energy goes ([`energy`]) and CSV files
+//! ([`csv`]), numbers written by [`format`](mod@format).
 
 pub mod case_study;
 pub mod csv;
+pub mod depends;
 pub mod doc;
+pub mod energy;
 pub mod figures;
 pub mod format;
 pub mod plots;
 pub mod plots_extra;
 pub mod tables;
+pub mod thesis_like;
 pub mod verdict;
 
 /// Why a report could not be written.

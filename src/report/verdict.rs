@@ -189,7 +189,35 @@ fn thesis_words(c: &CycleStudy) -> Option<String> {
     ))
 }
 
-/// The verdict: a framed lead sentence and one bullet per day.
+/// Which assumption would change the answer most ([`super::depends::lever`]), in one
+/// sentence; `None` without a decomposition.
+pub fn lever_sentence(s: &Study) -> Option<String> {
+    use super::depends::{HEADING, lever, outcome_words, setting_words};
+    let (f, days) = lever(s)?;
+    let per_day: Vec<String> = days
+        .iter()
+        .map(|(c, sc)| {
+            if days.len() == 1 {
+                outcome_words(s, sc)
+            } else {
+                format!("on the {} {}", day_phrase(&c.cycle), outcome_words(s, sc))
+            }
+        })
+        .collect();
+    let default = &days[0].0.depends.as_ref()?.default;
+    Some(format!(
+        "The conclusion hangs mostly on the {}: with {}, the best design {} (see \
+[{}](#{})).",
+        f.name(),
+        setting_words(f, days[0].1, default),
+        per_day.join(" and "),
+        HEADING.to_lowercase(),
+        super::doc::slug(HEADING)
+    ))
+}
+
+/// The verdict: a framed lead sentence, one bullet per day, and which assumption would
+/// change the answer most.
 pub fn verdict(s: &Study) -> Block {
     let days = days(s);
     let mut md = lead(s, &days) + "\n\n";
@@ -208,6 +236,9 @@ pub fn verdict(s: &Study) -> Block {
 (see [why our numbers differ](#why-our-numbers-differ-from-the-thesis)).\n",
             thesis.join(" and ")
         );
+    }
+    if let Some(l) = lever_sentence(s) {
+        md += &format!("\n{l}\n");
     }
     Block::Callout(md)
 }

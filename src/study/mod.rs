@@ -1,12 +1,19 @@
 //! The thesis case study (chapter 4) as a headless job: for each composite day, the
 //! exhaustive grid optimum per bank (ground truth), GA and SA optima per bank and over all
 //! banks, their gaps to the grid and the evaluations they used, and the data behind the
-//! report's tables and plots, and the break-even fuel price of a design
-//! ([`break_even_fuel_price`]); [`crate::report::case_study`] writes the report.
+//! report's tables and plots, the energy ledgers of each day's optimum ([`energy`]), the
+//! break-even fuel price of a design ([`break_even_fuel_price`]) and, where the thesis covers
+//! the day, what the conclusion depends on ([`depends`], re-optimised by [`search`]) and the
+//! thesis-like preset beside the default ([`thesis_like`]); [`crate::report::case_study`]
+//! writes the report.
 //!
 //! Main types: [`StudyConfig`] (what to run), [`Study`] / [`CycleStudy`] (what came out).
 
+pub mod depends;
+pub mod energy;
+pub mod search;
 pub mod thesis;
+pub mod thesis_like;
 
 use crate::design::{BankBounds, Design};
 use crate::error::InputError;
@@ -39,6 +46,10 @@ pub struct StudyConfig {
     pub sa: sa::SaConfig,
     /// Designs per evaluator call in the sweep.
     pub chunk: usize,
+    /// Run [`depends`] (and the thesis-like optimum) on the days the thesis covers.
+    pub depends: bool,
+    /// How [`depends`] re-optimises ([`search`]).
+    pub search: search::SearchConfig,
 }
 
 impl Default for StudyConfig {
@@ -56,6 +67,8 @@ impl Default for StudyConfig {
                 .with_max_iterations(150)
                 .with_stall_iterations(40),
             chunk: 16384,
+            depends: true,
+            search: search::SearchConfig::default(),
         }
     }
 }
@@ -136,6 +149,14 @@ pub struct CycleStudy {
     pub load_w: Vec<f64>,
     /// The feasible grid design that breaks even at the lowest fuel price, if any saves fuel.
     pub cheapest_break_even: Option<BreakEven>,
+    /// Both vans' energy ledgers, the RAPS van with the day's optimum.
+    pub ledger: energy::DayLedger,
+    /// What the conclusion depends on (only where the thesis covers the day and
+    /// [`StudyConfig::depends`]).
+    pub depends: Option<depends::Depends>,
+    /// Table 4-7's fuels with the default and the thesis-like parameters (only where the
+    /// thesis covers the day).
+    pub thesis_like: Option<thesis_like::ThesisLikeDay>,
 }
 
 /// A design and the fuel price at which its total saving over the horizon is zero.
@@ -170,6 +191,8 @@ pub struct Study {
     /// Name of the service load (e.g. `reefer_1100w`).
     pub service: String,
     pub cycles: Vec<CycleStudy>,
+    /// The thesis-like preset against the default (when the thesis covers any day).
+    pub thesis_like: Option<thesis_like::ThesisLikeSet>,
     pub seconds: f64,
 }
 
@@ -234,11 +257,37 @@ pub fn run(
         .map_err(|e| StudyError::Config(format!("SA settings: {e}")))?;
     let started = Instant::now();
     let mut cycles = Vec::new();
+    let mut tl: Option<Params> = None;
     for cycle_name in &cfg.cycles {
         let cycle = crate::cycle::load(cycle_name)?;
         let case = Case::new(params.clone(), cycle, service.clone())?;
-        cycles.push(cycle_study(cfg, &case, evaluator, progress)?);
+        let mut c = cycle_study(cfg, &case, evaluator, progress)?;
+        let names: Vec<&str> = c
+            .banks
+            .iter()
+            .map(|b| params.banks.bank[b.bank].name.as_str())
+            .collect();
+        if thesis::covers(&c.cycle, &names, params, &service.name).is_none() {
+            let tl = match &mut tl {
+                Some(p) => p,
+                none => none.insert(depends::thesis_like_params()?),
+            };
+            c.thesis_like = thesis_like::ThesisLikeDay::new(&case, tl)?;
+            if cfg.depends {
+                let base = depends::Baseline {
+                    case: &case,
+                    best: &c.banks[c.best_bank].best,
+                    bank_bests: c.banks.iter().map(|b| b.best.design).collect(),
+                    grid_designs: c.grid_designs,
+                };
+                c.depends = Some(depends::run(cfg, &base, tl, evaluator, progress)?);
+            }
+        }
+        cycles.push(c);
     }
+    let thesis_like = tl
+        .map(|tl| thesis_like::ThesisLikeSet::new(params, &tl, service.max_power_w()))
+        .transpose()?;
     Ok(Study {
         config: cfg.clone(),
         params: params.clone(),
@@ -246,6 +295,7 @@ pub fn run(
         backend: evaluator.describe(),
         service: service.name.clone(),
         cycles,
+        thesis_like,
         seconds: started.elapsed().as_secs_f64(),
     })
 }
@@ -281,6 +331,7 @@ fn cycle_study(
             fuel_price_usd_per_l: p,
         })
     });
+    let ledger = energy::DayLedger::new(case, &banks[best_bank].best);
     Ok(CycleStudy {
         cycle: case.cycle.name.clone(),
         duration_s: case.cycle.duration_s(),
@@ -297,6 +348,9 @@ fn cycle_study(
         speed_kmh,
         load_w,
         cheapest_break_even,
+        ledger,
+        depends: None,
+        thesis_like: None,
     })
 }
 

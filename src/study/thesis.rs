@@ -182,17 +182,28 @@ pub fn fuel(cycle: &str) -> Option<&'static FuelTable> {
 /// the cycle is one of the thesis' two days, the study has exactly the thesis' six banks, and
 /// the van, prices and service load are the defaults the thesis used.
 pub fn mismatch(s: &super::Study, c: &super::CycleStudy) -> Option<String> {
-    if optima(&c.cycle).is_none() {
-        return Some(format!(
-            "the thesis has no results for the {} cycle (only industry_partner and general)",
-            c.cycle
-        ));
-    }
-    let mut banks: Vec<&str> = c
+    let banks: Vec<&str> = c
         .banks
         .iter()
         .map(|b| s.bank_names[b.bank].as_str())
         .collect();
+    covers(&c.cycle, &banks, &s.params, &s.service)
+}
+
+/// [`mismatch`] before the study has run: why the thesis does not describe `cycle` with the
+/// banks `banks`, parameters `params` and the service load called `service`, or `None`.
+pub fn covers(
+    cycle: &str,
+    banks: &[&str],
+    params: &crate::params::Params,
+    service: &str,
+) -> Option<String> {
+    if optima(cycle).is_none() {
+        return Some(format!(
+            "the thesis has no results for the {cycle} cycle (only industry_partner and general)"
+        ));
+    }
+    let mut banks = banks.to_vec();
     banks.sort_unstable();
     let mut theirs = BANKS.to_vec();
     theirs.sort_unstable();
@@ -203,18 +214,28 @@ pub fn mismatch(s: &super::Study, c: &super::CycleStudy) -> Option<String> {
             BANKS.join(", ")
         ));
     }
-    if s.params != crate::params::Params::defaults() {
+    if *params != crate::params::Params::defaults() {
         return Some(
             "the parameters (vehicle, banks or prices) differ from the thesis' defaults".into(),
         );
     }
-    if s.service != crate::cycle::ServiceLoad::default_reefer().name {
+    if service != crate::cycle::ServiceLoad::default_reefer().name {
         return Some(format!(
-            "the service load is {}, the thesis' is the 1100 W reefer",
-            s.service
+            "the service load is {service}, the thesis' is the 1100 W reefer"
         ));
     }
     None
+}
+
+/// The thesis' best design of a day: the bank and the GA or SA optimum with the largest
+/// 5-year total saving (Tables 4-5, 4-6; the design behind Table 4-7's optimal RAPS fuel).
+pub fn best_design(cycle: &str) -> Option<(&'static str, Optimum)> {
+    let table = optima(cycle)?;
+    BANKS
+        .iter()
+        .zip(table.iter())
+        .flat_map(|(b, o)| o.iter().map(move |o| (*b, *o)))
+        .max_by(|a, b| a.1.total_saving.total_cmp(&b.1.total_saving))
 }
 
 /// The larger 5-year total saving of the thesis' GA and SA optima for `bank` on `cycle`, $.

@@ -1,7 +1,8 @@
 //! The report as a reader sees it: `report.html` rendered in headless Chromium (screenshot
 //! and DOM: lists, tables, every figure drawn, nothing wider than the page, no numeric cell
-//! wrapped), and `raps study` on a cycle the thesis does not cover with a bank subset writing
-//! a report without the thesis' columns and sections.
+//! wrapped, the sections on what the conclusion depends on, the thesis-like preset and the
+//! energy flow with their figures), and `raps study` on a cycle the thesis does not cover
+//! with a bank subset writing a report without the thesis' columns and sections.
 //!
 //! Chromium is required (the test fails without it) when `RAPS_REQUIRE_CHROMIUM=1` or
 //! `RAPS_REQUIRE_GPU=1` is set, as CI does; otherwise it is skipped with a notice.
@@ -89,6 +90,8 @@ const r = {
   page_overflows: document.documentElement.scrollWidth > window.innerWidth + 1,
   wide_tables: [...document.querySelectorAll('table')].filter(t => t.getBoundingClientRect().right > body.right + 1).length,
   wrapped_cells: heights.filter(h => h > 1.8 * line).length,
+  headings: [...document.querySelectorAll('h2')].map(h => h.id),
+  list_in_cell: document.querySelectorAll('td ul, td ol').length,
 };
 document.body.insertAdjacentHTML('beforeend', '<pre id="probe">' + JSON.stringify(r) + '</pre>');
 </script>"#;
@@ -203,6 +206,20 @@ fn check_layout(dir: &Path, probe: &serde_json::Value, min_lists: u64) {
         "tables wider than the page: {probe}"
     );
     assert_eq!(probe["wrapped_cells"], 0, "numeric cells wrap: {probe}");
+    assert_eq!(
+        probe["list_in_cell"], 0,
+        "a table cell reads as a list: {probe}"
+    );
+}
+
+/// The ids of the page's `h2` headings.
+fn headings(probe: &serde_json::Value) -> Vec<String> {
+    probe["headings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| h.as_str().unwrap().to_string())
+        .collect()
 }
 
 #[test]
@@ -211,6 +228,33 @@ fn report_html_renders_in_chromium() {
     let Some(probe) = render(dir) else { return };
     // 9 differences from the thesis, one verdict bullet per day.
     check_layout(dir, &probe, 9 + s.cycles.len() as u64);
+    // The new sections, in order after the verdict, and their figures drawn.
+    let h = headings(&probe);
+    let at = |id: &str| {
+        h.iter()
+            .position(|x| x == id)
+            .unwrap_or_else(|| panic!("no section {id}: {h:?}"))
+    };
+    assert!(at("verdict") < at("what-the-conclusion-depends-on"));
+    assert!(
+        at("what-the-conclusion-depends-on")
+            < at("the-thesis-like-parameter-set-beside-the-default")
+    );
+    assert!(at("fuel-table-4-7") < at("where-the-energy-goes"));
+    let drawn: Vec<&str> = probe["figures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f[0].as_str().unwrap())
+        .collect();
+    let mut want = vec!["depends_waterfall".to_string()];
+    want.extend(s.cycles.iter().map(|c| format!("{}_energy", c.cycle)));
+    for w in &want {
+        assert!(
+            drawn.contains(&w.as_str()),
+            "figure {w} not drawn: {drawn:?}"
+        );
+    }
 }
 
 #[test]
@@ -265,12 +309,17 @@ fn study_off_the_thesis_writes_no_thesis_columns() {
         )
     );
     assert!(md.contains("## Verdict") && md.contains("## Fuel\n"));
+    // The decomposition and the thesis-like preset need a day the thesis covers; the report
+    // says so. The energy flow is there for every day.
+    assert!(md.contains("## What the conclusion depends on") && md.contains("Not computed for"));
+    assert!(!md.contains("thesis-like parameter set") && !md.contains("hangs mostly on"));
+    assert!(md.contains("## Where the energy goes"));
     let headline = std::fs::read_to_string(dir.join("figures/headline_saving.svg")).unwrap();
     assert!(!headline.contains("thesis"), "the headline has thesis bars");
-    // The headline; per cycle the six charts and one landscape per bank.
+    // The headline; per cycle the energy flow, the six charts and one landscape per bank.
     assert_eq!(
         std::fs::read_dir(dir.join("figures")).unwrap().count(),
-        1 + 2 * (6 + 2)
+        1 + 2 * (1 + 6 + 2)
     );
     if let Some(probe) = render(&dir) {
         check_layout(&dir, &probe, 2);

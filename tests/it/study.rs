@@ -179,16 +179,25 @@ fn report_renders_markdown_html_svgs_and_csvs() {
         "Why our numbers differ",
         "thesis GA",
         "grid optimum",
+        "## What the conclusion depends on",
+        "## The thesis-like parameter set beside the default",
+        "## Where the energy goes",
+        "The conclusion hangs mostly on the",
+        "No defensible parameter set matches all four Table 4-7 numbers within 3 %",
+        "**Order matters**",
     ] {
         assert!(md.contains(needle), "report.md lacks {needle:?}");
     }
+    // The verdict says which assumption would change the answer most.
+    let verdict_end = md.find("## What the conclusion depends on").unwrap();
+    assert!(md[..verdict_end].contains("The conclusion hangs mostly on the"));
     let figures: Vec<PathBuf> = std::fs::read_dir(dir.join("figures"))
         .unwrap()
         .map(|e| e.unwrap().path())
         .collect();
-    // The headline; per cycle: day, SOC, convergence, GA gap, SA gap, J vs banks, one
-    // landscape per bank.
-    assert_eq!(figures.len(), 1 + s.cycles.len() * (6 + 6));
+    // The headline and the decomposition's waterfall; per cycle: the energy flow, day, SOC,
+    // convergence, GA gap, SA gap, J vs banks, one landscape per bank.
+    assert_eq!(figures.len(), 2 + s.cycles.len() * (1 + 6 + 6));
     for f in &figures {
         let text = std::fs::read_to_string(f).unwrap();
         let doc =
@@ -241,6 +250,25 @@ fn report_renders_markdown_html_svgs_and_csvs() {
         assert!(
             header.split(',').any(|f| f == field),
             "optima.csv lacks {field}: {header}"
+        );
+    }
+    let depends = std::fs::read_to_string(dir.join("depends.csv")).unwrap();
+    let per_day =
+        1 + raps::study::depends::Factor::one_at_a_time().len() + raps::study::depends::CHAIN.len();
+    assert_eq!(depends.lines().count(), 1 + s.cycles.len() * per_day);
+    for field in [
+        "total_saving_usd",
+        "delta_total_saving_usd",
+        "idle_fuel_l_per_h",
+        "pays_back",
+    ] {
+        assert!(
+            depends
+                .lines()
+                .next()
+                .unwrap()
+                .split(',')
+                .any(|f| f == field)
         );
     }
     // Re-running into the same folder replaces it cleanly; a file added by hand is never

@@ -9,6 +9,8 @@
 //! - [`heatmap`]: a value over the (SOC_low, SOC_high) grid with plotters' viridis colormap,
 //!   infeasible and impossible cells told apart ([`heat_map`]);
 //! - [`bars`]: grouped horizontal bars in panels ([`bar_panels`]), the report's headline;
+//! - [`waterfall`]: waterfall bars in panels ([`waterfall::waterfall_panels`]);
+//! - [`sankey`]: energy-flow diagrams ([`sankey::sankey_panels`]);
 //! - [`axes`] (ticks, labels, style), `geometry` (clipping, thinning) and `legend`
 //!   (legends beside the data, never on it) are shared by all.
 //!
@@ -27,6 +29,8 @@ pub mod day;
 mod geometry;
 pub mod heatmap;
 mod legend;
+pub mod sankey;
+pub mod waterfall;
 pub mod xy;
 
 use plotters::coord::Shift;

@@ -1,0 +1,133 @@
+//! What the conclusion depends on: each factor changes exactly the parameters it names (and
+//! nothing else), the chain's thesis-like steps give the thesis-like preset exactly, the
+//! study's scenarios carry those changes, the thinned search finds the grid optimum on the
+//! default, and the thesis-like section's fuels are those the model computes.
+
+use raps::params::Params;
+use raps::study::depends::{
+    self, CHAIN, Factor, Kind, THESIS_LIKE_STEPS, changes, thesis_like_params, with_factors,
+};
+use std::collections::BTreeSet;
+
+fn paths(f: Factor) -> BTreeSet<String> {
+    f.paths().iter().map(|p| p.to_string()).collect()
+}
+
+#[test]
+fn each_factor_changes_exactly_its_own_parameters() {
+    let base = Params::defaults();
+    let tl = thesis_like_params().unwrap();
+    let all = Factor::one_at_a_time();
+    for f in &all {
+        let p = with_factors(&base, &tl, &[*f]);
+        p.vehicle.validate().unwrap();
+        let changed: BTreeSet<String> = changes(&base, &p).into_iter().map(|c| c.path).collect();
+        assert!(!changed.is_empty(), "{f:?} changes nothing");
+        assert_eq!(changed, paths(*f), "{f:?}");
+    }
+    // Different assumptions touch different parameters (the stop delays share theirs).
+    for (i, a) in all.iter().enumerate() {
+        for b in &all[i + 1..] {
+            if a.name() != b.name() {
+                assert!(paths(*a).is_disjoint(&paths(*b)), "{a:?} and {b:?} overlap");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_thesis_like_steps_of_the_chain_are_the_thesis_like_preset() {
+    let base = Params::defaults();
+    let tl = thesis_like_params().unwrap();
+    let p = with_factors(&base, &tl, &CHAIN[..THESIS_LIKE_STEPS]);
+    assert_eq!(
+        changes(&p, &tl),
+        Vec::new(),
+        "the chain misses a preset parameter"
+    );
+    // The preset differs from the default in those factors' parameters only.
+    let covered: BTreeSet<String> = CHAIN[..THESIS_LIKE_STEPS]
+        .iter()
+        .flat_map(|f| paths(*f))
+        .collect();
+    let changed: BTreeSet<String> = changes(&base, &tl).into_iter().map(|c| c.path).collect();
+    assert_eq!(changed, covered);
+}
+
+#[test]
+fn changes_name_catalogue_entries_and_ignore_the_preset_name() {
+    let base = Params::defaults();
+    let mut p = base.clone();
+    p.vehicle.name = "other".into();
+    p.banks.bank[2].price_usd += 1.0;
+    let c = changes(&base, &p);
+    assert_eq!(c.len(), 1, "{c:?}");
+    assert_eq!(c[0].path, "banks.bank.EV12_8DA_A.price_usd");
+}
+
+#[test]
+fn the_study_decomposes_each_covered_day() {
+    let (s, _) = crate::study::default_study();
+    let tl = thesis_like_params().unwrap();
+    for c in &s.cycles {
+        let d = c
+            .depends
+            .as_ref()
+            .expect("the thesis covers both default days");
+        // The default is the study's exhaustive optimum; the search finds it too.
+        assert_eq!(d.default.best.design, c.banks[c.best_bank].best.design);
+        assert!(
+            d.check.costs.objective <= d.default.best.costs.objective * (1.0 + 1e-3),
+            "{}: the search misses the grid optimum by more than 0.1 %: {} vs {}",
+            c.cycle,
+            d.check.costs.objective,
+            d.default.best.costs.objective
+        );
+        assert_eq!(d.alone.len(), Factor::one_at_a_time().len());
+        for sc in &d.alone {
+            assert_eq!(sc.kind, Kind::Alone);
+            assert_eq!(sc.factors.len(), 1);
+            let changed: BTreeSet<String> = sc.changes.iter().map(|c| c.path.clone()).collect();
+            assert_eq!(
+                changed,
+                paths(sc.factors[0]),
+                "{}: {:?}",
+                c.cycle,
+                sc.factors
+            );
+            assert!(
+                sc.best.feasible,
+                "{}: {:?} has no feasible design",
+                c.cycle, sc.factors
+            );
+        }
+        assert_eq!(d.cumulative.len(), CHAIN.len());
+        for (i, sc) in d.cumulative.iter().enumerate() {
+            assert_eq!(sc.factors, CHAIN[..=i].to_vec());
+            let changed: BTreeSet<String> = sc.changes.iter().map(|c| c.path.clone()).collect();
+            let want: BTreeSet<String> = CHAIN[..=i].iter().flat_map(|f| paths(*f)).collect();
+            assert_eq!(changed, want);
+        }
+        // The thesis-like step's conventional fuel is the preset's.
+        let case = raps::sim::Case::new(
+            tl.clone(),
+            raps::cycle::load(&c.cycle).unwrap(),
+            raps::cycle::ServiceLoad::default_reefer(),
+        )
+        .unwrap();
+        assert_eq!(
+            d.thesis_like().conventional_fuel_l,
+            case.conventional.fuel_l
+        );
+        let t = c.thesis_like.as_ref().unwrap();
+        assert_eq!(t.conventional_fuel_l.1, case.conventional.fuel_l);
+        assert_eq!(t.conventional_fuel_l.0, c.conventional_fuel_l);
+    }
+    let set = s.thesis_like.as_ref().unwrap();
+    assert_eq!(set.changes.len(), 4);
+    assert!(set.idle_lph_reefer.1 > set.idle_lph_reefer.0);
+    assert_eq!(
+        set.idle_lph_reefer.0,
+        depends::idle_fuel_lph(&Params::defaults(), 1100.0).unwrap()
+    );
+}
