@@ -32,7 +32,9 @@ model, and is within a few per cent of the thesis on both days.",
 η_aux = 1; the RAPS van makes the same energy through a generator of 40–70 % efficiency. \
 Engine charging therefore costs more fuel per kWh than the conventional van spends, and the \
 RAPS saves fuel only by switching the engine off at stops, by regenerative braking and by \
-plug-in energy. Our fuel savings are smaller than the thesis' and the paybacks longer.",
+plug-in energy. Our fuel savings are smaller than the thesis' and the paybacks longer; \
+[what the conclusion depends on](#what-the-conclusion-depends-on) shows how much a less \
+efficient reefer drive, and a higher idle fuel rate, would change that.",
     "**Sales tax and the unexplained $200.** Initial costs are `1.13 × price × n + accessories + \
 generator` (docs/model.md §14); Table 4-5 adds a further $200 to every cell that we do not.",
     "**Bank prices.** Tables 4-5 and 4-6 price ANR26650 and GBS banks differently; we use the \

@@ -121,7 +121,7 @@ fn label(s: &Scenario) -> String {
 }
 
 /// The best design and its thresholds in two table cells (no-break spaces: one line).
-fn design_cells(s: &Study, e: &crate::sim::Evaluation) -> [String; 2] {
+pub fn design_cells(s: &Study, e: &crate::sim::Evaluation) -> [String; 2] {
     if !e.feasible {
         return ["none feasible".into(), "—".into()];
     }
@@ -137,7 +137,8 @@ fn design_cells(s: &Study, e: &crate::sim::Evaluation) -> [String; 2] {
 fn pays_words(sc: &Scenario, default: &Scenario) -> String {
     let yes = if sc.pays_back() { "yes" } else { "no" };
     if sc.kind != Kind::Default && sc.pays_back() != default.pays_back() {
-        format!("**{yes}** (flips)")
+        // A no-break space: the cell stays on one line.
+        format!("**{yes}**\u{a0}(flips)")
     } else {
         yes.into()
     }
@@ -383,24 +384,35 @@ and the 1100 W reefer.",
     let Some((_, first)) = days.first() else {
         return Ok(b);
     };
-    b.push(Block::Paragraph(format!(
+    b.push(Block::Paragraph(
         "Our verdict rests on assumptions that the thesis does not state or makes differently. \
 Each is changed below on its own from our default, and then added one after another from our \
 default to every thesis-like and permissive setting; each time the design is **re-optimised** \
 (the best design under the changed assumption, not our optimum re-priced). The factors and \
 what they change:"
-    )));
+            .into(),
+    ));
     // One item per factor name (the stop delays together).
     let mut items: Vec<(&str, Vec<String>, Vec<String>, Factor)> = Vec::new();
     for sc in &first.alone {
         let f = sc.factors[0];
-        let what: Vec<String> = sc.changes.iter().map(change_words).collect();
         match items.iter_mut().find(|i| i.0 == f.name()) {
             Some(i) => {
+                // Another setting of the same parameters: only its values.
                 i.1.push(f.setting());
-                i.2.extend(what);
+                for (w, c) in i.2.iter_mut().zip(&sc.changes) {
+                    let (_, unit) = param_name(&c.path);
+                    let v = value_text(&c.to);
+                    match w.strip_suffix(&format!(" {unit}")) {
+                        Some(head) if !unit.is_empty() => *w = format!("{head} or {v} {unit}"),
+                        _ => *w = format!("{w} or {v}"),
+                    }
+                }
             }
-            None => items.push((f.name(), vec![f.setting()], what, f)),
+            None => {
+                let what = sc.changes.iter().map(change_words).collect();
+                items.push((f.name(), vec![f.setting()], what, f))
+            }
         }
     }
     let items: Vec<String> = items

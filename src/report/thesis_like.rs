@@ -3,7 +3,7 @@
 //! writes the report, the study's headline numbers under it, and why no defensible set
 //! matches all four Table 4-7 numbers ([`section`]).
 
-use super::depends::{HEADING as DEPENDS, param_name, value_text};
+use super::depends::{HEADING as DEPENDS, design_cells, param_name, value_text};
 use super::doc::{Block, Table, slug};
 use super::format::{day_phrase, pretty_cycle, usd, years};
 use crate::study::thesis_like::{ThesisLikeDay, ThesisLikeSet};
@@ -109,6 +109,7 @@ fn headline_table(s: &Study) -> Option<Table> {
             "day",
             "parameters",
             "best design",
+            "SOC_low–SOC_high",
             "fuel saved L/day",
             &saving,
             "net payback years",
@@ -120,20 +121,12 @@ fn headline_table(s: &Study) -> Option<Table> {
         let Some(d) = &c.depends else { continue };
         for (which, sc) in [("default", &d.default), ("thesis-like", d.thesis_like())] {
             let e = &sc.best;
+            let [design, window] = design_cells(s, e);
             t.rows.push(vec![
                 pretty_cycle(&c.cycle).to_string(),
                 which.into(),
-                if e.feasible {
-                    format!(
-                        "{}\u{a0}×\u{a0}{} {:.2}–{:.2}",
-                        e.design.banks,
-                        s.bank_names[e.design.bank],
-                        e.design.soc_low,
-                        e.design.soc_high
-                    )
-                } else {
-                    "none feasible".into()
-                },
+                design,
+                window,
                 format!("{:.2}", e.conventional_fuel_l_per_day - e.fuel_l_per_day),
                 format!("{:.0}", e.costs.total_saving),
                 years(e.costs.net_payback_years),
@@ -144,7 +137,7 @@ fn headline_table(s: &Study) -> Option<Table> {
 }
 
 /// Why no defensible set matches Table 4-7, from the recomputed numbers.
-fn honesty(s: &Study, t: &ThesisLikeSet, days: &[(&CycleStudy, &ThesisLikeDay)]) -> String {
+fn honesty(t: &ThesisLikeSet, days: &[(&CycleStudy, &ThesisLikeDay)]) -> String {
     let mut worst: Option<(f64, String)> = None;
     for (c, tl) in days {
         let (conv, raps) = tl.residuals();
@@ -209,10 +202,26 @@ day, against the {:.2} L/h of the thesis-like preset (with the reefer), so the f
                 t.idle_lph_reefer.1,
                 day = day_phrase(&c.cycle),
             );
+            let others: Vec<String> = days
+                .iter()
+                .filter(|(o, _)| o.cycle != c.cycle)
+                .map(|(o, otl)| {
+                    format!(
+                        "{:.1} L/h on the {}",
+                        otl.implied_idle_lph(),
+                        day_phrase(&o.cycle)
+                    )
+                })
+                .collect();
+            if !others.is_empty() {
+                text += &format!(
+                    " Read the same way, the thesis' saving needs {}.",
+                    others.join(" and ")
+                );
+            }
             break;
         }
     }
-    let _ = s;
     text
 }
 
@@ -247,7 +256,7 @@ parameter sets (the optimal RAPS rows at the thesis' own optimal design):",
             t.idle_lph_bare.0,
         )),
         Block::Table(fuel_table(s, &days)),
-        Block::Paragraph(honesty(s, t, &days)),
+        Block::Paragraph(honesty(t, &days)),
     ];
     match headline_table(s) {
         Some(h) => {

@@ -179,26 +179,30 @@ pub fn layout(p: &SankeyPanel, min_value: f64) -> Result<Layout, PlotError> {
         }
     }
     let value: Vec<f64> = (0..n).map(|i| inflow[i].max(outflow[i])).collect();
-    let mut entries: Vec<Vec<(Entry, f64)>> = vec![Vec::new(); last + 1];
-    let mut keyed: Vec<Vec<((f64, u8, usize), Entry, f64)>> = vec![Vec::new(); last + 1];
+    // Sort key of an entry: rank, passing flows before nodes, index.
+    type Keyed = ((f64, u8, usize), Entry, f64);
+    let mut keyed: Vec<Vec<Keyed>> = vec![Vec::new(); last + 1];
     for i in (0..n).filter(|&i| used[i]) {
         keyed[col[i]].push(((p.nodes[i].rank, 1, i), Entry::Node(i), value[i]));
     }
     for &i in &kept {
         let f = p.flows[i];
-        for c in col[f.from] + 1..col[f.to] {
-            keyed[c].push(((p.nodes[f.to].rank, 0, i), Entry::Pass(i), f.value));
+        for k in &mut keyed[col[f.from] + 1..col[f.to]] {
+            k.push(((p.nodes[f.to].rank, 0, i), Entry::Pass(i), f.value));
         }
     }
-    for (c, k) in keyed.iter_mut().enumerate() {
-        k.sort_by(|a, b| {
-            a.0.0
-                .total_cmp(&b.0.0)
-                .then(a.0.1.cmp(&b.0.1))
-                .then(a.0.2.cmp(&b.0.2))
-        });
-        entries[c] = k.iter().map(|(_, e, v)| (*e, *v)).collect();
-    }
+    let entries: Vec<Vec<(Entry, f64)>> = keyed
+        .iter_mut()
+        .map(|k| {
+            k.sort_by(|a, b| {
+                a.0.0
+                    .total_cmp(&b.0.0)
+                    .then(a.0.1.cmp(&b.0.1))
+                    .then(a.0.2.cmp(&b.0.2))
+            });
+            k.iter().map(|(_, e, v)| (*e, *v)).collect()
+        })
+        .collect();
     Ok(Layout {
         column: (0..n).map(|i| used[i].then_some(col[i])).collect(),
         columns: last + 1,
@@ -416,9 +420,9 @@ fn draw_panel<DB: DrawingBackend>(
         }
     }
     // Nodes and their labels.
-    for i in 0..p.nodes.len() {
+    for (i, &y) in y_node.iter().enumerate() {
         let Some(c) = l.column[i] else { continue };
-        let (x, y) = (x_of(c), y_node[i]);
+        let x = x_of(c);
         let h = (l.value[i] * scale).max(1.0);
         area.draw(&Rectangle::new(
             [
