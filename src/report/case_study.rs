@@ -2,12 +2,14 @@
 //! `report.html`, `params.json` and CSV results, written to a folder atomically ([`write()`]).
 //!
 //! [`blocks`] lays the report out: the verdict and headline chart first ([`super::verdict`]),
-//! then per day the optimal designs, the optimisers against the grid and the figures
+//! what the conclusion depends on ([`super::depends`]) and the thesis-like preset beside the
+//! default ([`super::thesis_like`]), fuel, where the energy goes ([`super::energy`]), then per
+//! day the optimal designs, the optimisers against the grid and the figures
 //! ([`super::tables`], [`super::figures`]), and, where the thesis covers the study, why our
 //! numbers differ from it. The CSVs are written by [`super::csv`].
 
 use super::ReportError;
-pub use super::csv::{by_count_csv, convergence_csv, optima_csv};
+pub use super::csv::{by_count_csv, convergence_csv, depends_csv, ledger_csv, optima_csv};
 use super::doc::{Block, html, markdown};
 use super::figures::day_figures;
 use super::format::{day_phrase, objective, pretty_cycle};
@@ -30,7 +32,9 @@ model, and is within a few per cent of the thesis on both days.",
 η_aux = 1; the RAPS van makes the same energy through a generator of 40–70 % efficiency. \
 Engine charging therefore costs more fuel per kWh than the conventional van spends, and the \
 RAPS saves fuel only by switching the engine off at stops, by regenerative braking and by \
-plug-in energy. Our fuel savings are smaller than the thesis' and the paybacks longer.",
+plug-in energy. Our fuel savings are smaller than the thesis' and the paybacks longer; \
+[what the conclusion depends on](#what-the-conclusion-depends-on) shows how much a less \
+efficient reefer drive, and a higher idle fuel rate, would change that.",
     "**Sales tax and the unexplained $200.** Initial costs are `1.13 × price × n + accessories + \
 generator` (docs/model.md §14); Table 4-5 adds a further $200 to every cell that we do not.",
     "**Bank prices.** Tables 4-5 and 4-6 price ANR26650 and GBS banks differently; we use the \
@@ -101,6 +105,8 @@ relative difference Δ."
             )));
         }
     }
+    b.extend(super::depends::section(s)?);
+    b.extend(super::thesis_like::section(s));
     b.push(Block::Heading(
         2,
         if any_thesis {
@@ -111,6 +117,7 @@ relative difference Δ."
         .into(),
     ));
     b.push(Block::Table(fuel_table(s)));
+    b.extend(super::energy::section(s)?);
     for (c, &with_thesis) in s.cycles.iter().zip(&covered) {
         let name = pretty_cycle(&c.cycle);
         b.push(Block::Heading(
@@ -264,6 +271,8 @@ pub fn write(
         put("optima.csv", optima_csv(s).as_bytes())?;
         put("convergence.csv", convergence_csv(s).as_bytes())?;
         put("j_vs_banks.csv", by_count_csv(s).as_bytes())?;
+        put("ledger.csv", ledger_csv(s).as_bytes())?;
+        put("depends.csv", depends_csv(s).as_bytes())?;
         put("params.json", params.as_bytes())?;
         crate::fsio::marker::seal(tmp, MARKER_KIND)?;
         Ok(())

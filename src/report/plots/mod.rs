@@ -11,6 +11,8 @@
 //! - [`bars`]: grouped horizontal bars in panels ([`bar_panels`]), the report's headline;
 //! - [`scatter`], [`histogram`]: points in groups sized by weight, and binned counts
 //!   (the fleet report's idle-share scatter and payback histogram);
+//! - [`waterfall`]: waterfall bars in panels ([`waterfall::waterfall_panels`]);
+//! - [`sankey`]: energy-flow diagrams ([`sankey::sankey_panels`]);
 //! - [`axes`] (ticks, labels, style), `geometry` (clipping, thinning) and `legend`
 //!   (legends beside the data, never on it) are shared by all.
 //!
@@ -31,6 +33,8 @@ pub mod heatmap;
 pub mod histogram;
 mod legend;
 pub mod scatter;
+pub mod sankey;
+pub mod waterfall;
 pub mod xy;
 
 use plotters::coord::Shift;
