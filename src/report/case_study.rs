@@ -201,6 +201,8 @@ fn known_report_entry(e: &str) -> bool {
             | "optima.csv"
             | "convergence.csv"
             | "j_vs_banks.csv"
+            | "ledger.csv"
+            | "depends.csv"
             | "figures"
     ) || e
         .strip_prefix("figures/")

@@ -114,9 +114,9 @@ impl AnalysisConfig {
         }
         if let Some(r) = &self.refine {
             r.ga.validate()
-                .map_err(|e| InputError::value("--refine", e))?;
+                .map_err(|e| InputError::value("--refine", e.to_string()))?;
             r.sa.validate()
-                .map_err(|e| InputError::value("--refine", e))?;
+                .map_err(|e| InputError::value("--refine", e.to_string()))?;
         }
         Ok(())
     }
