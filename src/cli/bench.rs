@@ -1,7 +1,8 @@
 //! `raps bench`: design-steps per second of each evaluation path on one day.
 //!
-//! The paths: the CPU backend on 1 thread and on all threads (unless `--backend gpu`) and
-//! the GPU (unless `--backend cpu`). `--backend auto` takes the GPU by the same rule as
+//! The paths: the CPU backend on 1 thread and on all threads (unless `--backend gpu`), on
+//! each CPU path of `--cpu-path` (scalar, avx2, avx512; default the fastest, or `RAPS_CPU_PATH`)
+//! side by side, and the GPU (unless `--backend cpu`). `--backend auto` takes the GPU by the same rule as
 //! `study` ([`crate::eval::make`]): a software Vulkan adapter such as lavapipe is passed over
 //! unless `RAPS_REQUIRE_GPU=1` or `RAPS_GPU_ADAPTER` asks for it. Which paths run, and why a
 //! GPU was passed over, is said on stderr with a progress bar per timing; the table goes to
@@ -11,6 +12,7 @@
 use super::progress::Bar;
 use super::{BackendArg, ModelArgs, load_cycle};
 use crate::design::random_designs;
+use crate::eval::simd::CpuPath;
 use crate::eval::{Evaluator, cpu::CpuEvaluator, gpu::GpuEvaluator};
 use crate::progress::Progress;
 use crate::sim::Case;
@@ -31,6 +33,14 @@ pub struct BenchArgs {
     /// Designs per CPU timing on all threads (a quarter on 1 thread).
     #[arg(long, default_value_t = 2048)]
     pub cpu_designs: usize,
+    /// CPU paths to time, side by side: `scalar` (the reference step in lockstep groups),
+    /// `avx2`, `avx512`, `auto` (the fastest this CPU has), comma-separated, or `all` (every
+    /// path this CPU has). Default: RAPS_CPU_PATH, else `auto`.
+    #[arg(long, value_delimiter = ',')]
+    pub cpu_path: Vec<String>,
+    /// Per-(bank, count) step tables on the vector paths: `on`, `off`, or `both` (time each).
+    #[arg(long, value_enum, default_value_t = TablesArg::On)]
+    pub cpu_tables: TablesArg,
     /// Designs per GPU timing (default: about one second's worth, 512 to 1,048,576).
     #[arg(long)]
     pub gpu_designs: Option<usize>,
@@ -39,6 +49,36 @@ pub struct BenchArgs {
     pub repeat: usize,
     #[command(flatten)]
     pub model: ModelArgs,
+}
+
+/// Whether the vector CPU paths use per-(bank, count) step tables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TablesArg {
+    On,
+    Off,
+    Both,
+}
+
+/// The CPU paths `--cpu-path` names, in order, without repeats.
+fn cpu_paths(names: &[String]) -> Result<Vec<CpuPath>> {
+    let mut out = Vec::new();
+    if names.is_empty() {
+        out.push(CpuPath::from_env()?);
+    }
+    for n in names {
+        if n.trim() == "all" {
+            out.extend(CpuPath::ALL.iter().filter(|p| p.available()));
+        } else {
+            out.push(CpuPath::parse(n)?);
+        }
+    }
+    let mut seen = Vec::new();
+    out.retain(|p| {
+        let new = !seen.contains(p);
+        seen.push(*p);
+        new
+    });
+    Ok(out)
 }
 
 /// One row of the table.
@@ -178,9 +218,23 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     } else {
         Some(open_gpu(a.backend)?)
     };
+    let cpu = if a.backend == BackendArg::Gpu {
+        Vec::new()
+    } else {
+        cpu_paths(&a.cpu_path)?
+    };
+    let tables: &[bool] = match a.cpu_tables {
+        TablesArg::On => &[true],
+        TablesArg::Off => &[false],
+        TablesArg::Both => &[true, false],
+    };
     let mut paths = Vec::new();
-    if a.backend != BackendArg::Gpu {
-        paths.push("CPU on 1 thread and on all threads".to_string());
+    if !cpu.is_empty() {
+        let names: Vec<&str> = cpu.iter().map(|p| p.name()).collect();
+        paths.push(format!(
+            "CPU path {} on 1 thread and on all threads",
+            names.join(", ")
+        ));
     }
     match &gpu {
         Some(Ok(g)) => paths.push(format!("GPU {}", g.describe())),
@@ -195,19 +249,25 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         paths.join("; ")
     );
     let mut rows = Vec::new();
-    if a.backend != BackendArg::Gpu {
-        for (threads, n) in [
-            (Some(1), (a.cpu_designs / 4).max(1)),
-            (None, a.cpu_designs.max(1)),
-        ] {
-            let mut cpu = CpuEvaluator::new(threads);
-            let path = cpu.describe();
-            let (s, _) = time(&mut cpu, &case, n, a.repeat, &mut bar, &path)?;
-            rows.push(Row {
-                path,
-                designs: n,
-                seconds: s,
-            });
+    // Paths side by side within each thread count, so their ratio shares the machine's load.
+    for (threads, n) in [
+        (Some(1), (a.cpu_designs / 4).max(1)),
+        (None, a.cpu_designs.max(1)),
+    ] {
+        for &p in &cpu {
+            for &t in tables.iter().take(if p == CpuPath::Scalar { 1 } else { 2 }) {
+                let mut ev = CpuEvaluator::with_path(threads, p)?.with_tables(t);
+                let mut path = ev.describe();
+                if p != CpuPath::Scalar && !t {
+                    path.push_str(", no tables");
+                }
+                let (s, _) = time(&mut ev, &case, n, a.repeat, &mut bar, &path)?;
+                rows.push(Row {
+                    path,
+                    designs: n,
+                    seconds: s,
+                });
+            }
         }
     }
     if let Some(Ok(mut g)) = gpu {

@@ -1,8 +1,9 @@
 //! Bulk evaluation: one interface, a batch of designs in, one [`Evaluation`] per design out.
 //!
 //! Backends:
-//! - [`cpu::CpuEvaluator`]: rayon over designs, the float64 reference day loop itself
-//!   (bit-identical to [`crate::sim::evaluate`]);
+//! - [`cpu::CpuEvaluator`]: rayon over designs, float64, bit-identical to
+//!   [`crate::sim::evaluate`]: the vector path ([`simd`], AVX-512/AVX2 lanes) or the
+//!   reference day loop itself (the scalar path);
 //! - [`gpu::GpuEvaluator`]: WGSL compute kernel (`shaders/evaluate.wgsl`), float32, one
 //!   invocation per design looping over the steps.
 //!
@@ -11,6 +12,7 @@
 
 pub mod cpu;
 pub mod gpu;
+pub mod simd;
 
 use crate::design::Design;
 use crate::sim::{self, Case, DayTotals, Evaluation, Ledger};

@@ -28,6 +28,8 @@ mod presets;
 mod properties;
 mod report_html;
 mod shader_validation;
+mod simd_cpu;
+mod simd_sweep;
 mod strict_inputs;
 mod study;
 mod sweep;
