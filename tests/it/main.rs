@@ -38,6 +38,8 @@ mod properties;
 mod report_html;
 mod shader_validation;
 mod simulate_cli;
+mod simd_cpu;
+mod simd_sweep;
 mod strict_inputs;
 mod study;
 mod sweep;
