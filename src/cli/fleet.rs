@@ -171,13 +171,13 @@ fn check(a: &CheckArgs) -> Result<()> {
                 continue;
             }
         };
-        if let Some(r) = &day.report {
-            if !reports.contains_key(&r.file) {
-                for line in r.summary().iter().skip(1) {
-                    eprintln!("note: {line}");
-                }
-                reports.insert(r.file.clone(), serde_json::to_value(r.as_ref())?);
+        if let Some(r) = &day.report
+            && !reports.contains_key(&r.file)
+        {
+            for line in r.summary().iter().skip(1) {
+                eprintln!("note: {line}");
             }
+            reports.insert(r.file.clone(), serde_json::to_value(r.as_ref())?);
         }
         let mut s = stats::of(&day.cycle);
         s.name = format!("{}/{}", day.vehicle_id, day.cycle.name);

@@ -136,15 +136,15 @@ pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputErro
             }
         };
         let t = number(time_col, &time_name, "seconds")?;
-        if let Some(&prev) = times.last() {
-            if t <= prev {
-                return Err(InputError::field(
-                    file,
-                    line,
-                    &time_name,
-                    format!("expected time to increase, found {t} after {prev}"),
-                ));
-            }
+        if let Some(&prev) = times.last()
+            && t <= prev
+        {
+            return Err(InputError::field(
+                file,
+                line,
+                &time_name,
+                format!("expected time to increase, found {t} after {prev}"),
+            ));
         }
         let v = number(speed_col, speed_name, "speed ≥ 0")?;
         if v < 0.0 {
@@ -166,17 +166,17 @@ pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputErro
                 ),
             ));
         }
-        if let Some(&t0) = times.first() {
-            if t - t0 > MAX_DURATION_S as f64 {
-                return Err(InputError::field(
-                    file,
-                    line,
-                    &time_name,
-                    format!(
-                        "expected a trace of at most {MAX_DURATION_S} s (7 days) in seconds, found {t} s after a start at {t0} s"
-                    ),
-                ));
-            }
+        if let Some(&t0) = times.first()
+            && t - t0 > MAX_DURATION_S as f64
+        {
+            return Err(InputError::field(
+                file,
+                line,
+                &time_name,
+                format!(
+                    "expected a trace of at most {MAX_DURATION_S} s (7 days) in seconds, found {t} s after a start at {t0} s"
+                ),
+            ));
         }
         times.push(t);
         speeds.push(v * speed_scale);

@@ -155,10 +155,12 @@ impl CpuEvaluator {
 }
 
 /// The reference step over `models` (at most [`LANES`]) in lockstep.
-fn lockstep<const LEDGER: bool>(case: &Case, models: &[DesignModel]) -> Vec<(DayTotals, LedgerSums)> {
+fn lockstep<const LEDGER: bool>(
+    case: &Case,
+    models: &[DesignModel],
+) -> Vec<(DayTotals, LedgerSums)> {
     if models.len() == LANES {
-        raps::simulate_lockstep::<LANES, LEDGER>(case, std::array::from_fn(|j| &models[j]))
-            .to_vec()
+        raps::simulate_lockstep::<LANES, LEDGER>(case, std::array::from_fn(|j| &models[j])).to_vec()
     } else {
         models
             .iter()

@@ -134,10 +134,10 @@ pub(crate) fn key_line(text: &str, span: Range<usize>, key: &str) -> u64 {
             break;
         }
         let t = t.trim_start_matches('{').trim_start();
-        if let Some(rest) = t.strip_prefix(key) {
-            if rest.trim_start().starts_with('=') {
-                return line_at(text, start + offset);
-            }
+        if let Some(rest) = t.strip_prefix(key)
+            && rest.trim_start().starts_with('=')
+        {
+            return line_at(text, start + offset);
         }
         // Inline tables: `{ key = …, other = … }` on one line.
         if l.contains(&format!(" {key} =")) || l.contains(&format!(",{key} =")) {

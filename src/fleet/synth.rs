@@ -162,14 +162,12 @@ fn micro_trips(name: &str) -> Vec<Vec<f64>> {
         if moving && start.is_none() {
             start = Some(k - 1);
         }
-        if !moving {
-            if let Some(a) = start.take() {
-                let mut piece: Vec<f64> = v[a..=k].to_vec();
-                piece[0] = 0.0;
-                *piece.last_mut().unwrap_or(&mut 0.0) = 0.0;
-                if piece.len() > 5 {
-                    out.push(piece);
-                }
+        if !moving && let Some(a) = start.take() {
+            let mut piece: Vec<f64> = v[a..=k].to_vec();
+            piece[0] = 0.0;
+            *piece.last_mut().unwrap_or(&mut 0.0) = 0.0;
+            if piece.len() > 5 {
+                out.push(piece);
             }
         }
     }

@@ -104,20 +104,19 @@ impl Case {
             params.vehicle.engine.idle_radps(),
             cycle.dt_s,
         );
-        if params.economics.battery_replacement {
-            if let Some(name) = params
+        if params.economics.battery_replacement
+            && let Some(name) = params
                 .banks
                 .chemistry
                 .iter()
                 .find(|(_, c)| !c.has_cycle_life())
                 .map(|(n, _)| n)
-            {
-                return Err(InputError::value(
-                    format!("chemistry.{name}.cycle_life"),
-                    "economics.battery_replacement = true needs a cycle-life curve \
+        {
+            return Err(InputError::value(
+                format!("chemistry.{name}.cycle_life"),
+                "economics.battery_replacement = true needs a cycle-life curve \
                      (cycle_life_dod, cycle_life) for every chemistry",
-                ));
-            }
+            ));
         }
         static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
         let mut case = Case {

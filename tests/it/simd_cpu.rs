@@ -103,7 +103,11 @@ fn differs(a: &DayTotals, b: &DayTotals) -> Option<&'static str> {
     }
     let u = [
         ("no_root_steps", a.no_root_steps, b.no_root_steps),
-        ("over_current_steps", a.over_current_steps, b.over_current_steps),
+        (
+            "over_current_steps",
+            a.over_current_steps,
+            b.over_current_steps,
+        ),
         ("overload_steps", a.overload_steps, b.overload_steps),
         ("clamped_steps", a.clamped_steps, b.clamped_steps),
     ];
@@ -174,7 +178,12 @@ fn multi_case_batches_are_bit_identical() {
     let heavy = {
         let mut p = Params::defaults();
         p.vehicle.body.cargo_mass_kg = 900.0;
-        Case::new(p, cycle::load("udds").unwrap(), ServiceLoad::default_reefer()).unwrap()
+        Case::new(
+            p,
+            cycle::load("udds").unwrap(),
+            ServiceLoad::default_reefer(),
+        )
+        .unwrap()
     };
     let cases = [case("nycc", false), heavy, case("us06", true)];
     let refs: Vec<&Case> = cases.iter().collect();
@@ -211,14 +220,21 @@ fn the_fastest_path_is_taken() {
         assert_eq!(ev.path(), CpuPath::best());
         if std::arch::is_x86_feature_detected!("avx512f") {
             assert_eq!(ev.path(), CpuPath::Avx512);
-            assert!(ev.describe().contains("avx512 ×8 lanes"), "{}", ev.describe());
+            assert!(
+                ev.describe().contains("avx512 ×8 lanes"),
+                "{}",
+                ev.describe()
+            );
         }
     }
     ev.days(&c, &d).unwrap();
     let s = ev.last_stats();
     if ev.path() != CpuPath::Scalar {
         assert_eq!(s.designs, d.len());
-        assert!(s.bundles > 0 && s.table_bundles > 0 && s.tables > 0, "{s:?}");
+        assert!(
+            s.bundles > 0 && s.table_bundles > 0 && s.tables > 0,
+            "{s:?}"
+        );
     }
 }
 

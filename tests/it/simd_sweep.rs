@@ -67,7 +67,10 @@ fn sweep_csvs_are_byte_identical_on_every_cpu_path() {
             let err = sweep(path, &out, extra);
             assert!(err.contains(&format!("CPU {path} ×")), "{err}");
             let got = std::fs::read(&out).unwrap();
-            assert!(got == want, "{path}, options {o}: CSV differs from the scalar path's");
+            assert!(
+                got == want,
+                "{path}, options {o}: CSV differs from the scalar path's"
+            );
         }
     }
 }

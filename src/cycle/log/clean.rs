@@ -66,19 +66,19 @@ pub(crate) fn finish(mut raw: RawLog, opts: &LogOptions) -> Result<Log, InputErr
     s.dedup_by(|later, kept| (later.t_s - kept.t_s).abs() < SAME_TIME_S);
     rep.duplicates = before - s.len();
 
-    if let (Some(first), Some(last)) = (s.first(), s.last()) {
-        if last.t_s - first.t_s > MAX_LOG_SPAN_S {
-            return Err(InputError::field(
-                &file,
-                last.line,
-                &raw.time_field,
-                format!(
-                    "expected a log spanning at most 366 days, found {:.0} days from line {}: wrong time unit?",
-                    (last.t_s - first.t_s) / 86_400.0,
-                    first.line
-                ),
-            ));
-        }
+    if let (Some(first), Some(last)) = (s.first(), s.last())
+        && last.t_s - first.t_s > MAX_LOG_SPAN_S
+    {
+        return Err(InputError::field(
+            &file,
+            last.line,
+            &raw.time_field,
+            format!(
+                "expected a log spanning at most 366 days, found {:.0} days from line {}: wrong time unit?",
+                (last.t_s - first.t_s) / 86_400.0,
+                first.line
+            ),
+        ));
     }
 
     let mut distance = Vec::new();
@@ -259,16 +259,15 @@ fn reject_jumps(s: &mut Vec<Raw>, opts: &LogOptions, rep: &mut CleaningReport) {
     let mut keep: Vec<Raw> = Vec::with_capacity(s.len());
     for i in 0..s.len() {
         let c = s[i];
-        if let (Some(p), Some(q)) = (keep.last(), s.get(i + 1)) {
-            if comparable(p, &c)
-                && comparable(&c, q)
-                && speed(p, &c) > lim
-                && speed(&c, q) > lim
-                && speed(p, q) <= lim
-            {
-                rep.gps_jumps += 1;
-                continue;
-            }
+        if let (Some(p), Some(q)) = (keep.last(), s.get(i + 1))
+            && comparable(p, &c)
+            && comparable(&c, q)
+            && speed(p, &c) > lim
+            && speed(&c, q) > lim
+            && speed(p, q) <= lim
+        {
+            rep.gps_jumps += 1;
+            continue;
         }
         keep.push(c);
     }

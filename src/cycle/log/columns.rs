@@ -229,10 +229,10 @@ fn recognise(file: &str, headers: &csv::StringRecord) -> Result<Columns, InputEr
     });
     let mut channels: Vec<(usize, String, usize, f64)> = Vec::new();
     for (alias, ch, scale) in CHANNEL_ALIASES {
-        if let Some(i) = names.iter().position(|h| h == alias) {
-            if !channels.iter().any(|c| c.2 == *ch) {
-                channels.push((i, headers[i].to_string(), *ch, *scale));
-            }
+        if let Some(i) = names.iter().position(|h| h == alias)
+            && !channels.iter().any(|c| c.2 == *ch)
+        {
+            channels.push((i, headers[i].to_string(), *ch, *scale));
         }
     }
     let used: Vec<usize> = [Some(time.0), speed.as_ref().map(|s| s.0)]
@@ -382,21 +382,21 @@ pub(crate) fn read_csv(file: &str, text: &str, opts: &LogOptions) -> Result<RawL
         if let Some((la, lo)) = cols.position {
             let a = number(field(la)).map_err(|m| err(&headers[la], m))?;
             let b = number(field(lo)).map_err(|m| err(&headers[lo], m))?;
-            if let Some(a) = a {
-                if a.abs() > 90.0 {
-                    return Err(err(
-                        &headers[la],
-                        format!("expected a latitude in [-90, 90]°, found {a}"),
-                    ));
-                }
+            if let Some(a) = a
+                && a.abs() > 90.0
+            {
+                return Err(err(
+                    &headers[la],
+                    format!("expected a latitude in [-90, 90]°, found {a}"),
+                ));
             }
-            if let Some(b) = b {
-                if b.abs() > 180.0 {
-                    return Err(err(
-                        &headers[lo],
-                        format!("expected a longitude in [-180, 180]°, found {b}"),
-                    ));
-                }
+            if let Some(b) = b
+                && b.abs() > 180.0
+            {
+                return Err(err(
+                    &headers[lo],
+                    format!("expected a longitude in [-180, 180]°, found {b}"),
+                ));
             }
             match (a, b) {
                 (Some(a), Some(b)) if a == 0.0 && b == 0.0 => {
@@ -415,20 +415,20 @@ pub(crate) fn read_csv(file: &str, text: &str, opts: &LogOptions) -> Result<RawL
         }
         // Elevation and channels: missing values are interpolated later (counted there).
         let mut elevation = f64::NAN;
-        if let Some((ec, ename, scale)) = &cols.elevation {
-            if let Some(v) = number(field(*ec)).map_err(|m| err(ename, m))? {
-                let m = v * scale;
-                if !(ELEVATION_RANGE_M.0..=ELEVATION_RANGE_M.1).contains(&m) {
-                    return Err(err(
-                        ename,
-                        format!(
-                            "expected an elevation in [{}, {}] m, found {v}",
-                            ELEVATION_RANGE_M.0, ELEVATION_RANGE_M.1
-                        ),
-                    ));
-                }
-                elevation = m;
+        if let Some((ec, ename, scale)) = &cols.elevation
+            && let Some(v) = number(field(*ec)).map_err(|m| err(ename, m))?
+        {
+            let m = v * scale;
+            if !(ELEVATION_RANGE_M.0..=ELEVATION_RANGE_M.1).contains(&m) {
+                return Err(err(
+                    ename,
+                    format!(
+                        "expected an elevation in [{}, {}] m, found {v}",
+                        ELEVATION_RANGE_M.0, ELEVATION_RANGE_M.1
+                    ),
+                ));
             }
+            elevation = m;
         }
         let mut channels = [f64::NAN; CHANNELS.len()];
         for (ci, cname, ch, scale) in &cols.channels {

@@ -95,14 +95,13 @@ impl Context {
 
     /// Makes sure slot `i` can hold `need` (grown, never shrunk).
     fn ensure_slot(&mut self, i: usize, need: Need) -> Result<(), EvalError> {
-        if let Some(s) = &self.slots[i] {
-            if s.designs_bytes >= need.designs
-                && s.states_bytes >= need.states
-                && s.ledgers_bytes >= need.ledgers
-                && s.segments >= need.segments
-            {
-                return Ok(());
-            }
+        if let Some(s) = &self.slots[i]
+            && s.designs_bytes >= need.designs
+            && s.states_bytes >= need.states
+            && s.ledgers_bytes >= need.ledgers
+            && s.segments >= need.segments
+        {
+            return Ok(());
         }
         let old = self.slots[i].take();
         let grow = |have: Option<u64>, want: u64| want.max(have.unwrap_or(0)).max(4);

@@ -100,11 +100,11 @@ impl GpuEvaluator {
         bd.host_prep_s = t.elapsed().as_secs_f64();
         let precision = self.decide_precision(cases, items, &prep);
         bd.precision = Some(precision);
-        if let Some(c) = &self.ctx {
-            if c.timers.passes {
-                bd.timer = Some(KernelTimer::Timestamps);
-                bd.copy_timed = c.timers.encoders;
-            }
+        if let Some(c) = &self.ctx
+            && c.timers.passes
+        {
+            bd.timer = Some(KernelTimer::Timestamps);
+            bd.copy_timed = c.timers.encoders;
         }
         let case_of = |j: usize| items.get(prep.order[j] as usize).0 as usize;
         let mut retry = Retry {

@@ -44,7 +44,11 @@ pub fn lanes(path: CpuPath) -> usize {
 ///
 /// Panics for [`CpuPath::Scalar`] or a path this CPU lacks.
 pub fn run(path: CpuPath, job: &Job, out: &mut [DayTotals]) {
-    assert!(path.available(), "{} is not available on this CPU", path.name());
+    assert!(
+        path.available(),
+        "{} is not available on this CPU",
+        path.name()
+    );
     match path {
         // SAFETY: `available` checked the CPU has AVX-512F and AVX-512DQ.
         CpuPath::Avx512 => unsafe { day_avx512(job, out) },

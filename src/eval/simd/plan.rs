@@ -73,7 +73,10 @@ pub fn run(
     let mut wave_bytes = 0usize;
     let mut most_bytes = 0usize;
     for (c, m) in classes.iter_mut().zip(&members) {
-        let tmin: usize = std::env::var("RAPS_TMIN").ok().and_then(|s| s.parse().ok()).unwrap_or(TABLE_MIN_DESIGNS);
+        let tmin: usize = std::env::var("RAPS_TMIN")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(TABLE_MIN_DESIGNS);
         if !use_tables || m.len() < tmin.max(width) {
             continue;
         }
@@ -129,7 +132,10 @@ pub fn run(
         for v in m[..full * width].chunks(width) {
             vectors.push((ci, v.to_vec()));
         }
-        if mixed.first().is_some_and(|&i| pairs[i].case as usize != c.case) {
+        if mixed
+            .first()
+            .is_some_and(|&i| pairs[i].case as usize != c.case)
+        {
             flush_mixed(&mut mixed, &mut work[0]);
         }
         mixed.extend_from_slice(&m[full * width..]);
@@ -173,8 +179,11 @@ pub fn run(
             bundles
                 .par_iter()
                 .map(|b| {
-                    let models: Vec<&DesignModel> =
-                        b.lanes.iter().map(|&i| &classes[class_of[i]].model).collect();
+                    let models: Vec<&DesignModel> = b
+                        .lanes
+                        .iter()
+                        .map(|&i| &classes[class_of[i]].model)
+                        .collect();
                     let th: Vec<[f64; 2]> = b.lanes.iter().map(|&i| thresholds[i]).collect();
                     let offs: Vec<usize> = b
                         .lanes

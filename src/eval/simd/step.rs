@@ -304,9 +304,7 @@ impl<V: Lanes> LaneDesigns<V> {
         tables: &OcvTables,
     ) -> Self {
         assert!(
-            models.len() == V::LANES
-                && thresholds.len() == V::LANES
-                && ocv_off.len() == V::LANES
+            models.len() == V::LANES && thresholds.len() == V::LANES && ocv_off.len() == V::LANES
         );
         let mut b = [[0.0; MAX_LANES]; 15];
         for (l, ((m, &off), th)) in models.iter().zip(ocv_off).zip(thresholds).enumerate() {

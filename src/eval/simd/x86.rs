@@ -163,9 +163,7 @@ impl Lanes for F64x8 {
     #[inline(always)]
     fn trunc(self) -> Self {
         // SAFETY: AVX-512F is present (module docs).
-        F64x8(unsafe {
-            _mm512_roundscale_pd::<{ _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC }>(self.0)
-        })
+        F64x8(unsafe { _mm512_roundscale_pd::<{ _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC }>(self.0) })
     }
     #[inline(always)]
     fn min(self, b: Self) -> Self {

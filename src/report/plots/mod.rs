@@ -32,8 +32,8 @@ mod geometry;
 pub mod heatmap;
 pub mod histogram;
 mod legend;
-pub mod scatter;
 pub mod sankey;
+pub mod scatter;
 pub mod waterfall;
 pub mod xy;
 
