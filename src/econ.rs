@@ -35,11 +35,6 @@ impl Economics {
     pub fn horizon_days(&self) -> f64 {
         self.days_per_year * self.years
     }
-
-    /// Checks prices and horizon ([`crate::params::validate::economics`]).
-    pub fn validate(&self) -> Result<(), crate::params::validate::Violation> {
-        crate::params::validate::economics(self)
-    }
 }
 
 /// Costs of one design against the conventional van (all over the horizon, $). Serialised

@@ -148,7 +148,7 @@ pub fn preset_toml(
     // The preset must read back as a valid vehicle.
     let back: crate::vehicle::Vehicle = toml::from_str(&text)
         .map_err(|e| CalibError::Problem(format!("the written preset does not read back: {e}")))?;
-    back.validate()
+    crate::params::validate::vehicle(&back)
         .map_err(|e| CalibError::Problem(format!("the written preset is not valid: {e}")))?;
     Ok(text)
 }

@@ -58,7 +58,7 @@ pub fn check_generator(at: &str, g: &Generator) -> Result<(), Violation> {
     let base = BASE.get_or_init(|| toml::from_str(VEHICLES[0].1).expect("embedded preset parses"));
     let mut v = base.clone();
     v.generator = g.clone();
-    v.validate().map_err(|mut e| {
+    crate::params::validate::vehicle(&v).map_err(|mut e| {
         let rename = |p: &str| p.replacen("generator.", &format!("{at}."), 1);
         e.path = rename(&e.path);
         e.related = e.related.iter().map(|r| rename(r)).collect();

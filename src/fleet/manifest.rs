@@ -295,7 +295,7 @@ fn resolve_vehicle(
             let vf = path.display().to_string();
             let vt = read_text(&path)?;
             let v: Vehicle = toml::from_str(&vt).map_err(|err| toml_error(&vf, &vt, &err))?;
-            v.validate()
+            crate::params::validate::vehicle(&v)
                 .map_err(|m| InputError::file(&vf, m.to_string()))?;
             (v, vf)
         }

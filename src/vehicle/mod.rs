@@ -40,11 +40,3 @@ pub struct Vehicle {
     pub generator: Generator,
     pub control: Control,
 }
-
-impl Vehicle {
-    /// Checks every number for range and every table for shape; the ranges live in
-    /// [`crate::params::validate`].
-    pub fn validate(&self) -> Result<(), crate::params::validate::Violation> {
-        crate::params::validate::vehicle(self)
-    }
-}

@@ -20,7 +20,7 @@ fn each_factor_changes_exactly_its_own_parameters() {
     let all = Factor::one_at_a_time();
     for f in &all {
         let p = with_factors(&base, &tl, &[*f]);
-        p.vehicle.validate().unwrap();
+        raps::params::validate::vehicle(&p.vehicle).unwrap();
         let changed: BTreeSet<String> = changes(&base, &p).into_iter().map(|c| c.path).collect();
         assert!(!changed.is_empty(), "{f:?} changes nothing");
         assert_eq!(changed, paths(*f), "{f:?}");

@@ -45,7 +45,7 @@ fn recovers_the_true_tables_within_tolerance() {
     let sec: toml::Table = text.parse().unwrap();
     v.insert("generator".into(), sec["generator"].clone());
     let veh: raps::vehicle::Vehicle = toml::Value::Table(v).try_into().unwrap();
-    veh.validate().unwrap();
+    raps::params::validate::vehicle(&veh).unwrap();
     assert_eq!(&veh.generator, g);
 }
 

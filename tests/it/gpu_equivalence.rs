@@ -52,7 +52,7 @@ use crate::common::case;
 fn case_with(name: &str, f: impl FnOnce(&mut raps::vehicle::Control)) -> Case {
     let mut p = raps::params::Params::defaults();
     f(&mut p.vehicle.control);
-    p.vehicle.validate().unwrap();
+    raps::params::validate::vehicle(&p.vehicle).unwrap();
     Case::new(
         p,
         raps::cycle::load(name).unwrap(),

@@ -42,7 +42,7 @@ fn gpu64() -> Option<GpuEvaluator> {
 fn with_control(name: &str, f: impl FnOnce(&mut raps::vehicle::Control)) -> Case {
     let mut p = raps::params::Params::defaults();
     f(&mut p.vehicle.control);
-    p.vehicle.validate().unwrap();
+    raps::params::validate::vehicle(&p.vehicle).unwrap();
     Case::new(
         p,
         raps::cycle::load(name).unwrap(),

@@ -24,7 +24,7 @@ fn params(preset: Option<&str>, f: impl FnOnce(&mut Params)) -> Params {
     })
     .unwrap();
     f(&mut p);
-    p.vehicle.validate().unwrap();
+    raps::params::validate::vehicle(&p.vehicle).unwrap();
     p
 }
 

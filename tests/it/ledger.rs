@@ -42,7 +42,7 @@ fn case_with(name: &str, rule: RegenRule, delay_s: f64, service: ServiceLoad) ->
     let mut p = Params::defaults();
     p.vehicle.control.regen_rule = rule;
     p.vehicle.control.idle_shutdown_delay_s = delay_s;
-    p.vehicle.validate().unwrap();
+    raps::params::validate::vehicle(&p.vehicle).unwrap();
     Case::new(p, load_cycle(name), service).unwrap()
 }
 

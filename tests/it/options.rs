@@ -13,7 +13,7 @@ use raps::vehicle::{OverloadRule, RegenRule};
 fn case_with(name: &str, f: impl FnOnce(&mut Params)) -> Case {
     let mut p = Params::defaults();
     f(&mut p);
-    p.vehicle.validate().unwrap();
+    raps::params::validate::vehicle(&p.vehicle).unwrap();
     Case::new(p, cycle::load(name).unwrap(), ServiceLoad::default_reefer()).unwrap()
 }
 

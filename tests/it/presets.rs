@@ -74,7 +74,7 @@ fn every_preset_validates_and_has_a_range() {
         })
         .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(p.vehicle.name, *name);
-        p.vehicle.validate().unwrap();
+        raps::params::validate::vehicle(&p.vehicle).unwrap();
         assert!(
             RANGES.iter().any(|r| r.0 == *name),
             "{name}: no plausibility range"

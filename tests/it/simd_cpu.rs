@@ -49,7 +49,7 @@ fn case(name: &str, options: bool) -> Case {
         c.coulombic_efficiency = 0.97;
         c.efficient_engine_min = 0.1;
     }
-    p.vehicle.validate().unwrap();
+    raps::params::validate::vehicle(&p.vehicle).unwrap();
     Case::new(p, load_cycle(name), ServiceLoad::default_reefer()).unwrap()
 }
 
