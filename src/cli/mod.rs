@@ -43,7 +43,7 @@ pub enum Command {
     Merge(sweep::MergeArgs),
     /// Measure design-steps per second of the CPU (1 thread, all threads) and the GPU.
     Bench(bench::BenchArgs),
-    /// Fleet data: synthesise a fleet, check a fleet manifest, ingest a telematics/GPS log.
+    /// Fleet studies: run a manifest (per-vehicle optima, standard pack, retrofit order), shard, merge, bench; synthesise, check and ingest logs.
     Fleet(fleet::FleetArgs),
     /// Fit parameters (any --set path, within bounds) to measured observations; write a vehicle preset.
     Calibrate(calibrate::CalibrateArgs),

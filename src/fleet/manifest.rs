@@ -307,7 +307,7 @@ fn resolve_vehicle(
         }
     };
     if let Some(c) = e.cargo_mass_kg {
-        check_cargo(c).map_err(|m| ferr("cargo_mass_kg", m))?;
+        check_cargo(c).map_err(|m| ferr("cargo_mass_kg", m.to_string()))?;
         vehicle.body.cargo_mass_kg = c;
     }
     let fuel = e

@@ -69,13 +69,16 @@ pub enum DaySource {
     },
 }
 
-pub(crate) fn check_cargo(c: f64) -> Result<(), String> {
+/// A cargo mass outside `[0, MAX_CARGO_KG]` kg (the caller names where it came from).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("expected a cargo mass in [0, {MAX_CARGO_KG}] kg, found {0}")]
+pub(crate) struct BadCargo(pub f64);
+
+pub(crate) fn check_cargo(c: f64) -> Result<(), BadCargo> {
     if c.is_finite() && (0.0..=MAX_CARGO_KG).contains(&c) {
         Ok(())
     } else {
-        Err(format!(
-            "expected a cargo mass in [0, {MAX_CARGO_KG}] kg, found {c}"
-        ))
+        Err(BadCargo(c))
     }
 }
 
@@ -122,7 +125,7 @@ pub(crate) fn resolve_days(
         let c = match &d.cargo_mass_kg {
             None => return Ok(Cargo::Default),
             Some(CargoEntry::One(x)) => {
-                check_cargo(*x).map_err(|m| ferr("cargo_mass_kg", m))?;
+                check_cargo(*x).map_err(|m| ferr("cargo_mass_kg", m.to_string()))?;
                 Cargo::All(*x)
             }
             Some(CargoEntry::Each(list)) => {
@@ -139,7 +142,7 @@ pub(crate) fn resolve_days(
                     ));
                 }
                 for x in list {
-                    check_cargo(*x).map_err(|m| ferr("cargo_mass_kg", m))?;
+                    check_cargo(*x).map_err(|m| ferr("cargo_mass_kg", m.to_string()))?;
                 }
                 Cargo::PerDay(list.clone())
             }
@@ -159,7 +162,7 @@ pub(crate) fn resolve_days(
                             format!("expected dates as YYYY-MM-DD, found `{date}`"),
                         ));
                     }
-                    check_cargo(*x).map_err(|m| ferr("cargo_mass_kg", m))?;
+                    check_cargo(*x).map_err(|m| ferr("cargo_mass_kg", m.to_string()))?;
                 }
                 Cargo::ByDate(map.clone())
             }

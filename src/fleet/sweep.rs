@@ -31,7 +31,7 @@ use crate::progress::Progress;
 use crate::sweep::csv::writer;
 use crate::sweep::record::hex;
 use crate::sweep::run::{partial_path, summary_path};
-use crate::sweep::verified::{self, OpenSpec, Opened, Partial, Piece, Rows};
+use crate::sweep::verified::{self, OpenSpec, Opened, Partial, Piece, RowProblem, Rows};
 use crate::sweep::{GridRequest, Shard, SweepError};
 use std::path::Path;
 use std::time::Instant;
@@ -315,7 +315,7 @@ impl Rows for MergeRows<'_> {
     fn per_index(&self) -> u64 {
         1
     }
-    fn check(&mut self, rec: &::csv::StringRecord, _: u64) -> Result<u64, String> {
+    fn check(&mut self, rec: &::csv::StringRecord, _: u64) -> Result<u64, RowProblem> {
         self.check.row(rec).map(|r| r.index)
     }
 }
@@ -545,7 +545,7 @@ impl Source for SweepSource {
             }
             let p = check
                 .row(&rec)
-                .map_err(|e| SweepError::data(at_line(line), e))?;
+                .map_err(|e| SweepError::data(at_line(line), e.0))?;
             if p.index != want {
                 return Err(SweepError::data(
                     at_line(line),

@@ -9,7 +9,7 @@ use super::engine::{Block, Layout, Outcome};
 use crate::design::Design;
 use crate::sweep::csv::{flag_names, number};
 use crate::sweep::record::Part;
-use crate::sweep::verified::Tracked;
+use crate::sweep::verified::{RowProblem, Tracked};
 use crate::sweep::{Shard, SweepError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -377,13 +377,13 @@ impl<'a> Check<'a> {
     }
 
     /// Reads one record (the error names the field and what was expected).
-    pub fn row(&self, rec: &::csv::StringRecord) -> Result<ParsedRow, String> {
+    pub fn row(&self, rec: &::csv::StringRecord) -> Result<ParsedRow, RowProblem> {
         if rec.len() != COLUMNS.len() {
-            return Err(format!(
+            return Err(RowProblem::from(format!(
                 "expected {} fields, found {}",
                 COLUMNS.len(),
                 rec.len()
-            ));
+            )));
         }
         let f = |i: usize| rec.get(i).unwrap_or("");
         let err = |i: usize, what: String| format!("field `{}`: {what}", COLUMNS[i]);
@@ -401,10 +401,10 @@ impl<'a> Check<'a> {
         };
         let index = int(0)?;
         if index >= self.layout.total {
-            return Err(err(
+            return Err(RowProblem::from(err(
                 0,
                 format!("index {index} is beyond the sweep's {}", self.layout.total),
-            ));
+            )));
         }
         let (v, day, g, j) = self.layout.locate(index);
         let sv = &self.vehicles[v];
@@ -424,36 +424,42 @@ impl<'a> Check<'a> {
         let design_index = sv.index_of(j).unwrap_or(u64::MAX);
         expect(4, &design_index.to_string())?;
         if !self.bank_names.iter().any(|b| b == f(5)) {
-            return Err(err(5, format!("`{}` is not a bank of this sweep", f(5))));
+            return Err(RowProblem::from(err(
+                5,
+                format!("`{}` is not a bank of this sweep", f(5)),
+            )));
         }
         let banks = int(6)?;
         if banks == 0 || banks > u32::MAX as u64 {
-            return Err(err(6, format!("expected a count ≥ 1, found `{}`", f(6))));
+            return Err(RowProblem::from(err(
+                6,
+                format!("expected a count ≥ 1, found `{}`", f(6)),
+            )));
         }
         num(7)?;
         num(8)?;
         let feasible = match f(9) {
             "0" => false,
             "1" => true,
-            other => return Err(err(9, format!("expected 0 or 1, found `{other}`"))),
+            other => return Err(err(9, format!("expected 0 or 1, found `{other}`")).into()),
         };
         let flags = u32::try_from(int(10)?)
             .map_err(|_| err(10, format!("expected a 32-bit mask, found `{}`", f(10))))?;
         if f(11) != flag_names(flags) {
-            return Err(err(
+            return Err(RowProblem::from(err(
                 11,
                 format!(
                     "expected `{}` for flags {flags}, found `{}`",
                     flag_names(flags),
                     f(11)
                 ),
-            ));
+            )));
         }
         if feasible != (flags == 0) {
-            return Err(err(
+            return Err(RowProblem::from(err(
                 9,
                 format!("{} disagrees with flags {flags}", feasible as u8),
-            ));
+            )));
         }
         Ok(ParsedRow {
             index,

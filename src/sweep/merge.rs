@@ -15,7 +15,7 @@ use super::csv::{COLUMNS, parse_row};
 use super::leaders::Leaders;
 use super::record::{FORMAT, Part, SUMMARY_KIND, Summary};
 use super::run::{Result, summary_path};
-use super::verified::{Piece, Rows, build_merged, install};
+use super::verified::{Piece, RowProblem, Rows, build_merged, install};
 use crate::fsio::OutputLock;
 use std::path::Path;
 
@@ -178,14 +178,14 @@ impl Rows for SweepRows<'_> {
         self.first.cycles.len() as u64
     }
 
-    fn check(&mut self, rec: &::csv::StringRecord, k: u64) -> std::result::Result<u64, String> {
-        let row = parse_row(rec, &self.first.bank_names).map_err(|e| e.to_string())?;
+    fn check(&mut self, rec: &::csv::StringRecord, k: u64) -> std::result::Result<u64, RowProblem> {
+        let row = parse_row(rec, &self.first.bank_names).map_err(|e| RowProblem(e.to_string()))?;
         let want_cycle = &self.first.cycles[k as usize].name;
         if &row.cycle != want_cycle {
-            return Err(format!(
+            return Err(RowProblem(format!(
                 "field `cycle`: expected `{want_cycle}` (cycles in sweep order), found `{}`",
                 row.cycle
-            ));
+            )));
         }
         let index = row.index;
         self.leaders[k as usize].offer(row.ranked);

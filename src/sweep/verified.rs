@@ -467,7 +467,19 @@ pub trait Rows {
     fn per_index(&self) -> u64;
     /// Checks record `rec`, the `k`-th row of its index (0-based); returns the index it
     /// holds, or what is wrong (with the field when one is to blame).
-    fn check(&mut self, rec: &::csv::StringRecord, k: u64) -> std::result::Result<u64, String>;
+    fn check(&mut self, rec: &::csv::StringRecord, k: u64) -> std::result::Result<u64, RowProblem>;
+}
+
+/// What is wrong with one CSV row (the field and what was expected); the caller adds the
+/// file and line.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct RowProblem(pub String);
+
+impl From<String> for RowProblem {
+    fn from(s: String) -> RowProblem {
+        RowProblem(s)
+    }
 }
 
 /// Hashes and counts what passes through.
@@ -588,7 +600,7 @@ fn check_piece(p: &Piece<'_>, w: &mut Out, rows: &mut dyn Rows, tmp: &Path) -> R
         }
         let index = rows
             .check(&rec, n % per)
-            .map_err(|e| SweepError::data(at_line(line), e))?;
+            .map_err(|e| SweepError::data(at_line(line), e.0))?;
         let s0 = *start.get_or_insert(index);
         let want = s0 + n / per;
         if index != want {
