@@ -24,7 +24,7 @@
 
 use super::CalibError;
 use crate::error::{InputError, read_text};
-use crate::report::plots_extra;
+use crate::report::plots::{self, PointsAndCurves, Series, Size, desc};
 use crate::vehicle::Generator;
 use serde::Serialize;
 use std::path::Path;
@@ -405,45 +405,43 @@ pub fn generator_toml(g: &Generator, header: &[String]) -> Result<String, CalibE
 /// `V·I/P_shaft` + the fitted table) against generator speed.
 pub fn plots(points: &[BenchPoint], fit: &GeneratorFit) -> Result<(String, String), CalibError> {
     let g = &fit.generator;
-    let current = plots_extra::points_and_curves(
-        "Maximum current against generator speed",
-        "generator speed [rpm]",
-        "current [A]",
-        &[(
-            "bench points".into(),
-            points.iter().map(|p| (p.speed_rpm, p.current_a)).collect(),
-        )],
-        &[(
-            "fitted max current".into(),
-            g.speed_rpm
-                .iter()
-                .copied()
-                .zip(g.max_current_a.iter().copied())
-                .collect(),
-        )],
-        (900, 420),
+    let speed = desc("Generator speed", "rpm");
+    let table = |values: &[f64]| -> Vec<(f64, f64)> {
+        g.speed_rpm
+            .iter()
+            .copied()
+            .zip(values.iter().copied())
+            .collect()
+    };
+    let current = plots::points_and_curves(
+        &PointsAndCurves {
+            title: "Maximum current against generator speed",
+            x_label: &speed,
+            y_label: &desc("Current", "A"),
+            points: &[Series::new(
+                "bench points",
+                points.iter().map(|p| (p.speed_rpm, p.current_a)).collect(),
+            )],
+            curves: &[Series::new("fitted max current", table(&g.max_current_a))],
+        },
+        Size::new(900, 420),
     )?;
-    let efficiency = plots_extra::points_and_curves(
-        "Generator efficiency against speed",
-        "generator speed [rpm]",
-        "efficiency V·I / P_shaft [-]",
-        &[(
-            "bench points".into(),
-            points
-                .iter()
-                .filter(|p| p.shaft_w > 0.0 && p.current_a > 1.0)
-                .map(|p| (p.speed_rpm, p.current_a * p.voltage_v / p.shaft_w))
-                .collect(),
-        )],
-        &[(
-            "fitted efficiency".into(),
-            g.speed_rpm
-                .iter()
-                .copied()
-                .zip(g.efficiency.iter().copied())
-                .collect(),
-        )],
-        (900, 420),
+    let efficiency = plots::points_and_curves(
+        &PointsAndCurves {
+            title: "Generator efficiency against speed",
+            x_label: &speed,
+            y_label: &desc("Efficiency V·I / P_shaft", "-"),
+            points: &[Series::new(
+                "bench points",
+                points
+                    .iter()
+                    .filter(|p| p.shaft_w > 0.0 && p.current_a > 1.0)
+                    .map(|p| (p.speed_rpm, p.current_a * p.voltage_v / p.shaft_w))
+                    .collect(),
+            )],
+            curves: &[Series::new("fitted efficiency", table(&g.efficiency))],
+        },
+        Size::new(900, 420),
     )?;
     Ok((current, efficiency))
 }

@@ -38,7 +38,7 @@ pub enum CalibError {
     #[error(transparent)]
     Fs(#[from] crate::fsio::FsError),
     #[error("plot: {0}")]
-    Plot(#[from] crate::report::plots_extra::ChartError),
+    Plot(#[from] crate::report::plots::PlotError),
     /// The problem as posed cannot be solved (no residuals, no parameters, …).
     #[error("{0}")]
     Problem(String),

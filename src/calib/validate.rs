@@ -20,7 +20,7 @@ use super::nonfinite;
 use super::outdir;
 use crate::design::Design;
 use crate::report::doc::{self, Block, Table};
-use crate::report::plots_extra;
+use crate::report::plots::{self, Size, desc};
 use crate::sim::{self, Case, trace::TraceRow};
 use crate::vehicle::engine::RAD_PER_RPM;
 use serde::Serialize;
@@ -340,13 +340,13 @@ pub fn blocks(v: &Validation, command: &str) -> Result<Vec<Block>, CalibError> {
         "Alignment: SOC is compared at each step's end, rates with the sample at the step's start (held over the step, as the service load). The log's engine speed is compared, not imposed on the model.".into(),
     ));
     for c in &v.channels {
-        let svg = plots_extra::overlay(
+        let svg = plots::overlay(
             &format!("{}: measured and model", c.channel.title()),
-            &format!("{} [{}]", c.channel.column(), c.unit),
+            &desc(c.channel.column(), c.unit),
             &c.time_s,
             &c.measured,
             &c.model,
-            (900, 380),
+            Size::new(900, 380),
         )?;
         b.push(Block::Figure {
             half: false,

@@ -13,7 +13,6 @@ pub mod figures;
 pub mod fleet;
 pub mod format;
 pub mod plots;
-pub mod plots_extra;
 pub mod tables;
 pub mod thesis_like;
 pub mod verdict;

@@ -43,7 +43,7 @@ pub enum UncertaintyError {
     #[error(transparent)]
     Fs(#[from] crate::fsio::FsError),
     #[error("plot: {0}")]
-    Plot(#[from] crate::report::plots_extra::ChartError),
+    Plot(#[from] crate::report::plots::PlotError),
     #[error("{0}")]
     Problem(String),
 }

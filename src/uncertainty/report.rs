@@ -7,7 +7,7 @@ use super::dist::Dist;
 use super::{Analysis, DesignStats, LEVELS, UncertaintyError};
 use crate::calib::{outdir, validate::write_doc};
 use crate::report::doc::{Block, Table};
-use crate::report::plots_extra::{self, TornadoBar};
+use crate::report::plots::{self, Size, Tornado, TornadoBar, desc};
 use std::fmt::Write;
 use std::path::Path;
 
@@ -298,13 +298,14 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
         file: "saving_hist.svg".into(),
         caption: "Total saving over the scenarios for the followed designs (dashed: break-even)"
             .into(),
-        svg: plots_extra::histogram(
+        svg: plots::share_histogram(
             "Total saving over the scenarios",
-            "total saving [$]",
+            &desc("Total saving", "$"),
+            &desc("Share of scenarios", "%"),
             &series,
             40,
             &[("break-even".into(), 0.0)],
-            (900, 420),
+            Size::new(900, 420),
         )?,
     });
     let horizon = a.outcomes.horizon_years.iter().cloned().fold(0.0, f64::max);
@@ -328,7 +329,15 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
             half: false,
         file: "payback_hist.svg".into(),
         caption: format!("Payback over the scenarios (capped at {} years: the last bar holds every longer or infeasible case; dashed: the horizon)", num(3.0 * horizon)),
-        svg: plots_extra::histogram("Payback over the scenarios", "payback [years]", &pb, 36, &[("horizon".into(), horizon)], (900, 420))?,
+        svg: plots::share_histogram(
+            "Payback over the scenarios",
+            &desc("Payback", "years"),
+            &desc("Share of scenarios", "%"),
+            &pb,
+            36,
+            &[("horizon".into(), horizon)],
+            Size::new(900, 420),
+        )?,
     });
     b.push(Block::Heading(
         2,
@@ -380,7 +389,18 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
             half: false,
         file: "tornado.svg".into(),
         caption: "One at a time: the optimum's total saving with each parameter at its 10th (blue) and 90th (orange) percentile, the others nominal".into(),
-        svg: plots_extra::tornado("Total saving: one parameter at a time", "total saving [$]", a.designs[a.nominal_optimum].nominal_total_saving_usd, &bars, (900, (140 + 44 * bars.len() as u32).max(260)))?,
+        svg: plots::tornado(
+            &Tornado {
+                title: "Total saving: one parameter at a time",
+                x_label: &desc("Total saving", "$"),
+                nominal: a.designs[a.nominal_optimum].nominal_total_saving_usd,
+                bars: &bars,
+                low_label: "parameter at its 10th percentile",
+                high_label: "parameter at its 90th percentile",
+                nominal_label: "all nominal",
+            },
+            Size::new(900, (170 + 44 * bars.len() as u32).max(290)),
+        )?,
     });
     let be = &a.break_even;
     b.push(Block::Heading(2, "Break-even values".into()));

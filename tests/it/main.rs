@@ -33,6 +33,7 @@ mod options;
 mod outputs;
 mod plot_layout;
 mod plots;
+mod plots_analysis;
 mod presets;
 mod properties;
 mod report_html;

@@ -6,9 +6,8 @@
 
 use super::super::ReportError;
 use super::super::doc::Block;
-use super::super::plots::histogram::{Histogram, histogram};
-use super::super::plots::scatter::{Scatter, ScatterPoint, scatter};
 use super::super::plots::{self, Cell, HeatMap, Series, Size, YScale, desc};
+use super::super::plots::{Histogram, Scatter, ScatterPoint, histogram, scatter};
 use crate::fleet::analysis::FleetStudy;
 
 fn figure(
@@ -128,8 +127,10 @@ pub fn payback_histogram(s: &FleetStudy) -> Result<Block, ReportError> {
                 x_label: &desc("Payback", "years"),
                 y_label: &desc("Vehicles", ""),
                 edges: &edges,
-                counts: &counts,
+                series: &[(String::new(), counts)],
                 extra: &extra,
+                vlines: &[],
+                count_labels: true,
             },
             Size::new(620, 380),
         ),

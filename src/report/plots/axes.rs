@@ -1,7 +1,8 @@
 //! Axes and style shared by every chart: colours and font sizes, a linear coordinate with our
 //! own "nice" ticks (`Axis`, `Tk`), tick labels that stay short (`TickFormat`: `30k`,
-//! `0.75`, `4.0e-5`), log axes on plotters' own `log_scale()` (`log_range`), and the mesh
-//! (grid, tick labels and axis descriptions, all in one style).
+//! `0.75`, `4.0e-5`), log axes on plotters' own `log_scale()` (`log_range`), the mesh (grid,
+//! tick labels and axis descriptions, all in one style), the colours of dashed reference lines
+//! (`ref_line`) and the time unit of a trace over a day (`time_unit`).
 //!
 //! Axis descriptions are written `Quantity [unit]` everywhere (see [`desc`]).
 
@@ -23,6 +24,12 @@ pub(super) const PALETTE: [RGBColor; 8] = [
     RGBColor(227, 119, 194),
     RGBColor(23, 190, 207),
 ];
+/// Colours of dashed reference lines (break-even, horizon, optimum, …), in order.
+pub(super) const REF_LINES: [RGBColor; 3] = [
+    RGBColor(40, 40, 40),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+];
 pub(super) const GRID_BOLD: RGBColor = RGBColor(215, 215, 215);
 pub(super) const GRID_LIGHT: RGBColor = RGBColor(238, 238, 238);
 pub(super) const TEXT_GREY: RGBColor = RGBColor(90, 90, 90);
@@ -37,6 +44,20 @@ pub(super) const Y_LABEL_AREA: u32 = 66;
 /// The colour of series `i`.
 pub(super) fn palette(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
+}
+
+/// The colour of reference line `k`.
+pub(super) fn ref_line(k: usize) -> RGBColor {
+    REF_LINES[k % REF_LINES.len()]
+}
+
+/// The time unit for a trace spanning `t_range` seconds: `(seconds per unit, unit)`,
+/// minutes up to 2 h, hours beyond.
+pub(super) fn time_unit(t_range: Option<(f64, f64)>) -> (f64, &'static str) {
+    match t_range {
+        Some((lo, hi)) if hi - lo > 7200.0 => (3600.0, "h"),
+        _ => (60.0, "min"),
+    }
 }
 
 /// An axis description in the one style of every chart: `Quantity [unit]`, or just

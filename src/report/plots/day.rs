@@ -13,18 +13,10 @@ use plotters::prelude::*;
 use super::PlotError;
 use super::axes::{
     self, Axis, DESC_PX, FONT, LABEL_PX, X_LABEL_AREA, Y_LABEL_AREA, min_max, padded, palette,
-    tick_target,
+    tick_target, time_unit,
 };
 use super::geometry::{Rect, clip_polylines, decimate};
 use super::legend::{self, Entry, Swatch};
-
-/// The time unit for a day spanning `t_range` seconds: `(seconds per unit, unit)`.
-fn time_unit(t_range: Option<(f64, f64)>) -> (f64, &'static str) {
-    match t_range {
-        Some((lo, hi)) if hi - lo > 7200.0 => (3600.0, "h"),
-        _ => (60.0, "min"),
-    }
-}
 
 /// A range starting at min(0, data) with 25 % headroom above the data.
 fn with_headroom(max: Option<(f64, f64)>, floor: f64) -> (f64, f64) {

@@ -117,9 +117,10 @@ pub(super) fn clip_polylines(
 }
 
 /// Thins a polyline with many points to at most about `4 × buckets` points, keeping the first,
-/// minimum, maximum and last point of each x bucket (in their order).
+/// minimum, maximum and last point of each x bucket (in their order). A polyline whose x does
+/// not ascend (a loop, a curve turning back) is returned unchanged.
 pub(super) fn decimate(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
-    if points.len() <= 4 * buckets.max(1) {
+    if points.len() <= 4 * buckets.max(1) || points.windows(2).any(|w| w[1].0 < w[0].0) {
         return points.to_vec();
     }
     let (x0, x1) = (points[0].0, points[points.len() - 1].0);

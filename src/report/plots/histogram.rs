@@ -1,14 +1,27 @@
-//! Histograms ([`Histogram`], drawn by [`draw_histogram`]): counts (or weights) in bins
-//! between ascending edges, one bar per bin with its count written above it, and optional
-//! extra bars after the last bin for values that have no place on the axis (e.g. a payback
-//! that never comes), labelled under the axis.
+//! Histograms ([`Histogram`], drawn by [`draw_histogram`]): counts (or weights, or shares) in
+//! bins between ascending edges, for one series or several over the same bins, with dashed
+//! vertical reference lines (break-even, a horizon).
+//!
+//! - One series is drawn as solid bars, optionally with each bar's count written above it,
+//!   and optional extra bars after the last bin for values that have no place on the axis
+//!   (e.g. a payback that never comes), labelled under the axis (the fleet report).
+//! - Several series are drawn as translucent bars over each other in the palette's colours
+//!   (e.g. the total saving of a few designs over Monte Carlo scenarios).
+//!
+//! Labelled series and reference lines get a legend in a column beside the chart. Raw values
+//! are binned by [`shares`]: common equal bins over all series, each bin's share of the
+//! series' values in %.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::PlotError;
-use super::axes::{self, Axis, FONT, LABEL_PX, X_LABEL_AREA, Y_LABEL_AREA, tick_target};
+use super::axes::{
+    self, Axis, FONT, LABEL_PX, X_LABEL_AREA, Y_LABEL_AREA, min_max, padded, palette, ref_line,
+    tick_target,
+};
+use super::legend::{self, Entry, Swatch};
 
 /// A histogram.
 #[derive(Debug, Clone, Copy)]
@@ -16,15 +29,22 @@ pub struct Histogram<'a> {
     pub title: &'a str,
     pub x_label: &'a str,
     pub y_label: &'a str,
-    /// Bin edges, finite and strictly ascending (one more than `counts`).
+    /// Bin edges, finite and strictly ascending (one more than the bins).
     pub edges: &'a [f64],
-    pub counts: &'a [f64],
-    /// Extra bars after the last bin: `(label, count)`.
+    /// `(label, counts)`, one count per bin, for each series; a series with an empty label
+    /// has no legend entry.
+    pub series: &'a [(String, Vec<f64>)],
+    /// Extra bars after the last bin (and after any reference line): `(label, count)`.
     pub extra: &'a [(String, f64)],
+    /// Dashed vertical reference lines `(label, x)`, in the legend; the x axis reaches them.
+    pub vlines: &'a [(String, f64)],
+    /// Write each bar's count above it (one series only).
+    pub count_labels: bool,
 }
 
-const BAR: RGBColor = RGBColor(31, 119, 180);
 const EXTRA: RGBColor = RGBColor(170, 170, 170);
+/// Opacity of the bars when several series overlap.
+const OVERLAP_ALPHA: f64 = 0.45;
 
 /// A count as written above a bar: whole numbers plainly, others with one decimal.
 fn count_label(c: f64) -> String {
@@ -35,25 +55,112 @@ fn count_label(c: f64) -> String {
     }
 }
 
-/// Draws `o` on `area` (arguments checked by [`super::histogram`]).
+/// Common bins for raw values: `bins` equal bins over the finite values of every series and
+/// the positions in `include` (e.g. reference lines), padded by 5 % of the span on each side,
+/// and per series each bin's share of its finite values, in % (labels kept). Returns the
+/// edges and the shares, ready for [`Histogram`].
+#[allow(clippy::type_complexity)]
+pub fn shares(
+    series: &[(String, Vec<f64>)],
+    bins: usize,
+    include: &[f64],
+) -> Result<(Vec<f64>, Vec<(String, Vec<f64>)>), PlotError> {
+    if bins == 0 || bins > 500 {
+        return Err(PlotError::Input(format!(
+            "histogram: expected 1 to 500 bins, found {bins}"
+        )));
+    }
+    let all = series
+        .iter()
+        .flat_map(|s| s.1.iter())
+        .chain(include)
+        .copied();
+    let (lo, hi) = match min_max(all) {
+        Some((lo, hi)) => padded(lo, hi, 0.05),
+        None => (0.0, 1.0),
+    };
+    let w = (hi - lo) / bins as f64;
+    let edges = (0..=bins).map(|k| lo + k as f64 * w).collect();
+    let shares = series
+        .iter()
+        .map(|(label, v)| {
+            let mut c = vec![0.0; bins];
+            let mut total = 0usize;
+            for x in v.iter().filter(|x| x.is_finite()) {
+                c[(((x - lo) / w).floor() as usize).min(bins - 1)] += 1.0;
+                total += 1;
+            }
+            let total = total.max(1) as f64;
+            (label.clone(), c.iter().map(|k| 100.0 * k / total).collect())
+        })
+        .collect();
+    Ok((edges, shares))
+}
+
+/// One bar in data coordinates.
+struct Bar {
+    x0: f64,
+    x1: f64,
+    count: f64,
+    fill: RGBColor,
+    /// Written under the axis (extra bars).
+    label: String,
+}
+
+/// Draws `o` on `area` (arguments checked by [`fn@super::histogram`]).
 pub fn draw_histogram<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     o: &Histogram<'_>,
 ) -> Result<(), PlotError> {
+    let several = o.series.len() > 1;
+    let colour = |i: usize| {
+        if several {
+            axes::tint(palette(i), OVERLAP_ALPHA)
+        } else {
+            palette(i)
+        }
+    };
+    let vlines: Vec<(usize, f64)> = o
+        .vlines
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.1.is_finite())
+        .map(|(k, v)| (k, v.1))
+        .collect();
+    let mut entries: Vec<Entry> = o
+        .series
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !s.0.is_empty())
+        .map(|(i, s)| Entry::new(s.0.clone(), Swatch::Fill(colour(i))))
+        .collect();
+    entries.extend(
+        o.vlines
+            .iter()
+            .enumerate()
+            .map(|(k, v)| Entry::new(v.0.clone(), Swatch::Dashed(ref_line(k)))),
+    );
     let body = axes::title(area, o.title)?;
+    let (chart_area, legend_area) = legend::split_right(&body, &entries);
+    if let Some(l) = &legend_area {
+        legend::draw_column(l, &entries, 10)?;
+    }
+
     let (lo, hi) = (o.edges[0], o.edges[o.edges.len() - 1]);
-    let width = (hi - lo) / o.counts.len().max(1) as f64;
+    let (lo, hi) =
+        min_max(vlines.iter().map(|v| v.1)).map_or((lo, hi), |(a, b)| (lo.min(a), hi.max(b)));
+    let bins = o.edges.len() - 1;
+    let width = (o.edges[bins] - o.edges[0]) / bins as f64;
     // Extra bars: one bin width each, after a gap of half a bin.
     let x_hi = hi + o.extra.len() as f64 * 1.5 * width;
-    let top = o
-        .counts
-        .iter()
+    let counts = || o.series.iter().flat_map(|s| s.1.iter());
+    let top = counts()
         .chain(o.extra.iter().map(|(_, c)| c))
         .copied()
         .filter(|c| c.is_finite())
         .fold(0.0, f64::max);
     let y_hi = if top > 0.0 { top * 1.18 } else { 1.0 };
-    let (w, h) = body.dim_in_pixel();
+    let (w, h) = chart_area.dim_in_pixel();
     let x_axis = {
         let mut a = Axis::linear(
             lo,
@@ -68,9 +175,9 @@ pub fn draw_histogram<DB: DrawingBackend>(
         0.0,
         y_hi,
         tick_target(h.saturating_sub(X_LABEL_AREA + 20), 45),
-        top > 0.0 && top < 20.0 && o.counts.iter().all(|c| c.fract() == 0.0),
+        top > 0.0 && top < 20.0 && counts().all(|c| c.fract() == 0.0),
     );
-    let mut chart = ChartBuilder::on(&body)
+    let mut chart = ChartBuilder::on(&chart_area)
         .margin(10)
         .margin_right(16)
         .x_label_area_size(X_LABEL_AREA)
@@ -79,44 +186,67 @@ pub fn draw_histogram<DB: DrawingBackend>(
     let xf = |v: &f64| x_axis.label(*v);
     let yf = |v: &f64| y_axis.label(*v);
     axes::mesh(&mut chart, o.x_label, o.y_label, &xf, &yf, true)?;
+
     let mut bars = Vec::new();
-    for (k, &c) in o.counts.iter().enumerate() {
-        bars.push((o.edges[k], o.edges[k + 1], c, BAR, String::new()));
+    for (i, (_, c)) in o.series.iter().enumerate() {
+        bars.extend(c.iter().enumerate().map(|(k, &count)| Bar {
+            x0: o.edges[k],
+            x1: o.edges[k + 1],
+            count,
+            fill: palette(i),
+            label: String::new(),
+        }));
     }
     for (k, (label, c)) in o.extra.iter().enumerate() {
         let x0 = hi + (0.5 + 1.5 * k as f64) * width;
-        bars.push((x0, x0 + width, *c, EXTRA, label.clone()));
+        bars.push(Bar {
+            x0,
+            x1: x0 + width,
+            count: *c,
+            fill: EXTRA,
+            label: label.clone(),
+        });
     }
-    let (bx, by) = body.get_base_pixel();
-    for (x0, x1, c, colour, label) in &bars {
-        if !(c.is_finite() && *c > 0.0) {
-            if label.is_empty() {
-                continue;
+    let (bx, by) = chart_area.get_base_pixel();
+    let text = |s: String, (px, py): (i32, i32), v: VPos| {
+        let font = (FONT, LABEL_PX)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, v));
+        chart_area.draw(&Text::new(s, (px - bx, py - by), font))
+    };
+    for b in &bars {
+        if b.count.is_finite() && b.count > 0.0 {
+            let corners = [(b.x0, 0.0), (b.x1, b.count)];
+            if several {
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    corners,
+                    b.fill.mix(OVERLAP_ALPHA).filled(),
+                )))?;
+            } else {
+                chart.draw_series(std::iter::once(Rectangle::new(corners, b.fill.filled())))?;
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    corners,
+                    WHITE.stroke_width(1),
+                )))?;
             }
-        } else {
-            chart.draw_series(std::iter::once(Rectangle::new(
-                [(*x0, 0.0), (*x1, *c)],
-                colour.filled(),
-            )))?;
-            chart.draw_series(std::iter::once(Rectangle::new(
-                [(*x0, 0.0), (*x1, *c)],
-                WHITE.stroke_width(1),
-            )))?;
-            let (px, py) = chart.backend_coord(&(0.5 * (x0 + x1), *c));
-            let font = (FONT, LABEL_PX)
-                .into_font()
-                .color(&BLACK)
-                .pos(Pos::new(HPos::Center, VPos::Bottom));
-            body.draw(&Text::new(count_label(*c), (px - bx, py - by - 3), font))?;
+            if o.count_labels && !several {
+                let (px, py) = chart.backend_coord(&(0.5 * (b.x0 + b.x1), b.count));
+                text(count_label(b.count), (px, py - 3), VPos::Bottom)?;
+            }
         }
-        if !label.is_empty() {
-            let (px, py) = chart.backend_coord(&(0.5 * (x0 + x1), 0.0));
-            let font = (FONT, LABEL_PX)
-                .into_font()
-                .color(&BLACK)
-                .pos(Pos::new(HPos::Center, VPos::Top));
-            body.draw(&Text::new(label.clone(), (px - bx, py - by + 6), font))?;
+        if !b.label.is_empty() {
+            let (px, py) = chart.backend_coord(&(0.5 * (b.x0 + b.x1), 0.0));
+            text(b.label.clone(), (px, py + 6), VPos::Top)?;
         }
+    }
+    for (k, x) in &vlines {
+        chart.draw_series(DashedLineSeries::new(
+            vec![(*x, 0.0), (*x, y_hi)],
+            8,
+            5,
+            ref_line(*k).stroke_width(2),
+        ))?;
     }
     if top <= 0.0 {
         axes::no_data_note(&chart.plotting_area().strip_coord_spec())?;
@@ -124,20 +254,23 @@ pub fn draw_histogram<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Draws [`Histogram`] `o` on an SVG of `size`; checks that the edges are finite, strictly
-/// ascending and one more than the counts.
-pub fn histogram(o: &Histogram<'_>, size: super::Size) -> Result<String, PlotError> {
-    if o.edges.len() != o.counts.len() + 1 || o.counts.is_empty() {
-        return Err(PlotError::Input(format!(
-            "histogram: {} edges for {} bins, expected one more edge than bins (at least one bin)",
-            o.edges.len(),
-            o.counts.len()
-        )));
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shares_bin_every_series_over_common_edges() {
+        let s = vec![
+            ("a".to_string(), vec![0.0, 1.0, 2.0, 3.0, f64::NAN]),
+            ("b".to_string(), vec![3.0, 3.0]),
+        ];
+        let (edges, sh) = shares(&s, 4, &[-1.0]).unwrap();
+        assert_eq!(edges.len(), 5);
+        assert!(edges[0] < -1.0 && edges[4] > 3.0);
+        for (_, c) in &sh {
+            assert!((c.iter().sum::<f64>() - 100.0).abs() < 1e-9);
+        }
+        assert_eq!(sh[1].1[3], 100.0);
+        assert!(shares(&s, 0, &[]).is_err());
     }
-    if o.edges.iter().any(|e| !e.is_finite()) || o.edges.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(PlotError::Input(
-            "histogram: edges must be finite and strictly ascending".into(),
-        ));
-    }
-    super::render(size, |area| draw_histogram(area, o))
 }

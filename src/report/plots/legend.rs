@@ -16,6 +16,8 @@ pub(super) enum Swatch {
     Line(RGBColor),
     /// A line with a dot (marker charts).
     Marker(RGBColor),
+    /// A dot alone (measured points).
+    Dot(RGBColor),
     /// A dashed line (reference lines, thresholds).
     Dashed(RGBColor),
     /// A filled square (areas, bars, heat-map classes).
@@ -93,6 +95,7 @@ fn swatch<DB: DrawingBackend>(
             area.draw(&line(c))?;
             area.draw(&Circle::new((x + SWATCH_W / 2, y), 4, c.filled()))?;
         }
+        Swatch::Dot(c) => area.draw(&Circle::new((x + SWATCH_W / 2, y), 4, c.filled()))?,
         Swatch::Dashed(c) => {
             for k in 0..3 {
                 let x0 = x + k * 8;

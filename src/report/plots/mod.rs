@@ -9,11 +9,19 @@
 //! - [`heatmap`]: a value over the (SOC_low, SOC_high) grid with plotters' viridis colormap,
 //!   infeasible and impossible cells told apart ([`heat_map`]);
 //! - [`bars`]: grouped horizontal bars in panels ([`bar_panels`]), the report's headline;
-//! - [`scatter`], [`histogram`]: points in groups sized by weight, and binned counts
-//!   (the fleet report's idle-share scatter and payback histogram);
+//! - [`mod@scatter`]: points in groups sized by weight ([`fn@scatter`], the fleet report's
+//!   idle-share scatter);
+//! - [`mod@histogram`]: binned counts of one series or several, with dashed reference lines
+//!   ([`fn@histogram`]; [`share_histogram`] bins raw values first): the fleet report's payback
+//!   histogram, the uncertainty report's saving and payback over the scenarios;
+//! - [`mod@overlay`]: measured and model traces of one channel over time ([`fn@overlay`], the
+//!   validation report);
+//! - [`curves`]: measured points with fitted curves ([`points_and_curves`], the generator fit);
+//! - [`mod@tornado`]: one-at-a-time sensitivity bars around a nominal value ([`fn@tornado`],
+//!   the uncertainty report);
 //! - [`waterfall`]: waterfall bars in panels ([`waterfall::waterfall_panels`]);
 //! - [`sankey`]: energy-flow diagrams ([`sankey::sankey_panels`]);
-//! - [`axes`] (ticks, labels, style), `geometry` (clipping, thinning) and `legend`
+//! - [`axes`] (ticks, labels, style, time units), `geometry` (clipping, thinning) and `legend`
 //!   (legends beside the data, never on it) are shared by all.
 //!
 //! Data handling is forgiving: non-finite points (and non-positive y on a log scale) are
@@ -27,13 +35,16 @@
 
 pub mod axes;
 pub mod bars;
+pub mod curves;
 pub mod day;
 mod geometry;
 pub mod heatmap;
 pub mod histogram;
 mod legend;
+pub mod overlay;
 pub mod sankey;
 pub mod scatter;
+pub mod tornado;
 pub mod waterfall;
 pub mod xy;
 
@@ -43,8 +54,12 @@ use plotters::prelude::*;
 
 pub use axes::desc;
 pub use bars::{BarGroup, BarPanel};
+pub use curves::PointsAndCurves;
 pub use day::SocPanel;
 pub use heatmap::{Cell, HeatMap};
+pub use histogram::Histogram;
+pub use scatter::{Scatter, ScatterPoint};
+pub use tornado::{Tornado, TornadoBar};
 pub use xy::XyPlot;
 
 /// One named data series of `(x, y)` points, drawn in the order given.
@@ -244,6 +259,113 @@ pub fn bar_panels(
     render(size, |area| {
         bars::draw_bar_panels(area, title, x_label, panels, value_label)
     })
+}
+
+/// Measured and model values of one channel over time (`time_s`, s), as lines with the
+/// legend beside the chart; time in minutes up to 2 h, in hours beyond. The three slices must
+/// have equal lengths; long traces are thinned (keeping minima and maxima).
+pub fn overlay(
+    title: &str,
+    y_label: &str,
+    time_s: &[f64],
+    measured: &[f64],
+    model: &[f64],
+    size: Size,
+) -> Result<String, PlotError> {
+    if measured.len() != time_s.len() || model.len() != time_s.len() {
+        return Err(PlotError::Input(format!(
+            "overlay: time_s, measured and model must have equal lengths, got {}, {} and {}",
+            time_s.len(),
+            measured.len(),
+            model.len()
+        )));
+    }
+    render(size, |area| {
+        overlay::draw_overlay(area, title, y_label, time_s, measured, model)
+    })
+}
+
+/// Measured points with fitted curves (see [`PointsAndCurves`]).
+pub fn points_and_curves(o: &PointsAndCurves<'_>, size: Size) -> Result<String, PlotError> {
+    render(size, |area| curves::draw_points_and_curves(area, o))
+}
+
+/// Tornado chart (see [`Tornado`]); no bars draws empty axes with a "no data" note.
+pub fn tornado(o: &Tornado<'_>, size: Size) -> Result<String, PlotError> {
+    render(size, |area| tornado::draw_tornado(area, o))
+}
+
+/// Scatter plot (see [`Scatter`]); a point naming a group outside `o.groups` is an error.
+pub fn scatter(o: &Scatter<'_>, size: Size) -> Result<String, PlotError> {
+    if let Some(p) = o.points.iter().find(|p| p.group >= o.groups.len().max(1)) {
+        return Err(PlotError::Input(format!(
+            "scatter: point ({}, {}) names group {} of {}",
+            p.x,
+            p.y,
+            p.group,
+            o.groups.len()
+        )));
+    }
+    render(size, |area| scatter::draw_scatter(area, o))
+}
+
+/// Histogram (see [`Histogram`]); checks that the edges are finite, strictly ascending and
+/// one more than each series' counts (at least one bin), and that count labels are asked for
+/// one series only. No series (or only zero counts) draws empty axes with a "no data" note.
+pub fn histogram(o: &Histogram<'_>, size: Size) -> Result<String, PlotError> {
+    let bins = o.edges.len().saturating_sub(1);
+    if bins == 0 {
+        return Err(PlotError::Input(format!(
+            "histogram: {} edges, expected at least two (one bin)",
+            o.edges.len()
+        )));
+    }
+    if let Some((label, c)) = o.series.iter().find(|s| s.1.len() != bins) {
+        return Err(PlotError::Input(format!(
+            "histogram: series {label:?} has {} counts for {bins} bins",
+            c.len()
+        )));
+    }
+    if o.edges.iter().any(|e| !e.is_finite()) || o.edges.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(PlotError::Input(
+            "histogram: edges must be finite and strictly ascending".into(),
+        ));
+    }
+    if o.count_labels && o.series.len() > 1 {
+        return Err(PlotError::Input(
+            "histogram: count labels are written for one series only".into(),
+        ));
+    }
+    render(size, |area| histogram::draw_histogram(area, o))
+}
+
+/// Histograms of raw values: each series' share of its finite values (%) in `bins` common
+/// bins over every series and reference line ([`histogram::shares`]), several series in
+/// distinct translucent colours, `vlines` dashed at `(label, x)`, legend beside the chart.
+pub fn share_histogram(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[(String, Vec<f64>)],
+    bins: usize,
+    vlines: &[(String, f64)],
+    size: Size,
+) -> Result<String, PlotError> {
+    let at: Vec<f64> = vlines.iter().map(|v| v.1).collect();
+    let (edges, shares) = histogram::shares(series, bins, &at)?;
+    histogram(
+        &Histogram {
+            title,
+            x_label,
+            y_label,
+            edges: &edges,
+            series: &shares,
+            extra: &[],
+            vlines,
+            count_labels: false,
+        },
+        size,
+    )
 }
 
 fn check_axis_values(name: &str, v: &[f64]) -> Result<(), PlotError> {

@@ -99,7 +99,8 @@ fn radius(weight: f64) -> i32 {
     (4.0 * weight.max(1.0).sqrt()).clamp(4.0, 14.0).round() as i32
 }
 
-/// Draws `o` on `area`: title, legend column on the right, the chart in the rest.
+/// Draws `o` on `area` (groups checked by [`fn@super::scatter`]): title, legend strip below,
+/// the chart in the rest.
 pub fn draw_scatter<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     o: &Scatter<'_>,
@@ -194,19 +195,4 @@ pub fn draw_scatter<DB: DrawingBackend>(
         ))?;
     }
     Ok(())
-}
-
-/// Draws [`Scatter`] `o` on an SVG of `size` (points with a group outside `o.groups` are an
-/// error).
-pub fn scatter(o: &Scatter<'_>, size: super::Size) -> Result<String, PlotError> {
-    if let Some(p) = o.points.iter().find(|p| p.group >= o.groups.len().max(1)) {
-        return Err(PlotError::Input(format!(
-            "scatter: point ({}, {}) names group {} of {}",
-            p.x,
-            p.y,
-            p.group,
-            o.groups.len()
-        )));
-    }
-    super::render(size, |area| draw_scatter(area, o))
 }

@@ -1,6 +1,7 @@
 //! Line and marker charts ([`XyPlot`], drawn by [`draw_xy`]): several [`Series`] against a
 //! linear x axis, a linear y axis or plotters' `log_scale()`, dashed horizontal reference
-//! lines, and the legend in a column beside the plotting area.
+//! lines, and the legend in a column beside the plotting area. Long lines (thousands of points,
+//! e.g. a logged day) are thinned to a few points per pixel column, keeping their extremes.
 //!
 //! Points are handled in "plot space" (log10 of y on a log axis) for ranges and clipping, and
 //! mapped back to data values when drawn on the log coordinate.
@@ -11,18 +12,11 @@ use plotters::prelude::*;
 
 use super::axes::{
     self, Axis, Tk, X_LABEL_AREA, Y_LABEL_AREA, fmt_log_value, log_range, min_max, padded, palette,
-    tick_target,
+    ref_line, tick_target,
 };
-use super::geometry::{Rect, clip_polylines};
+use super::geometry::{Rect, clip_polylines, decimate};
 use super::legend::{self, Entry, Swatch};
 use super::{PlotError, Series, YScale};
-
-/// Colours of the dashed reference lines.
-const HLINE_COLOURS: [RGBColor; 3] = [
-    RGBColor(40, 40, 40),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-];
 
 /// A line or marker chart.
 #[derive(Debug, Clone, Copy)]
@@ -124,12 +118,12 @@ pub fn draw_xy<DB: DrawingBackend>(
             Entry::new(s.label.clone(), sw)
         })
         .collect();
-    entries.extend(o.hlines.iter().enumerate().map(|(k, (l, _))| {
-        Entry::new(
-            l.clone(),
-            Swatch::Dashed(HLINE_COLOURS[k % HLINE_COLOURS.len()]),
-        )
-    }));
+    entries.extend(
+        o.hlines
+            .iter()
+            .enumerate()
+            .map(|(k, (l, _))| Entry::new(l.clone(), Swatch::Dashed(ref_line(k)))),
+    );
     let body = axes::title(area, o.title)?;
     let (chart_area, legend_area) = legend::split_right(&body, &entries);
     if let Some(l) = &legend_area {
@@ -189,12 +183,14 @@ where
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
     let data = |q: (f64, f64)| (q.0, from_plot(q.1));
+    let columns = chart.plotting_area().dim_in_pixel().0.max(50) as usize;
     let mut any_data = false;
     for (i, pts) in p.plotted.iter().enumerate() {
         let colour = palette(i);
         let lines = clip_polylines(pts.iter().copied(), &p.rect);
         any_data |= pts.iter().any(Option::is_some);
         for line in &lines {
+            let line = &decimate(line, columns);
             chart.draw_series(LineSeries::new(
                 line.iter().map(|&q| data(q)),
                 colour.stroke_width(2),
@@ -217,7 +213,7 @@ where
         }
     }
     for (k, y) in p.hlines.iter().enumerate() {
-        let colour = HLINE_COLOURS[k % HLINE_COLOURS.len()];
+        let colour = ref_line(k);
         if let Some(y) = y.filter(|y| *y >= p.rect.y0 && *y <= p.rect.y1) {
             chart.draw_series(DashedLineSeries::new(
                 vec![data((p.rect.x0, y)), data((p.rect.x1, y))],
