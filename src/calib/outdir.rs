@@ -1,43 +1,26 @@
-//! Report folders raps may replace: a folder raps wrote carries a marker file
-//! [`MARKER`] (`.raps-report`) holding `{"kind": …, "version": …}`. A missing or empty folder,
-//! or one with the marker, may be replaced (atomically, through [`crate::fsio::replace_dir`]);
-//! any other non-empty folder is refused, so a typo in `--out` never removes a user's files.
+//! Report folders of calibration, validation, generator fits and uncertainty runs, through
+//! the one marker convention of [`crate::fsio::marker`]: a folder raps wrote carries
+//! `.raps-report` listing its kind and every file raps put there. A missing or empty folder,
+//! or a raps folder of the same kind with nothing added by hand, may be replaced (atomically,
+//! through [`crate::fsio::replace_dir`]); anything else is refused before any work, so a typo
+//! in `--out` never removes a user's files.
 
-use crate::error::InputError;
-use crate::fsio::{FsError, write_atomic};
+use crate::fsio::FsResult;
+use crate::fsio::marker::{self, DirState, Kind};
 use std::path::Path;
 
-/// The marker file's name (the same convention as the study report).
-pub const MARKER: &str = ".raps-report";
-
-/// Checks that `out` may be replaced.
-pub fn check_replaceable(out: &Path) -> Result<(), InputError> {
-    if !out.exists() {
-        return Ok(());
-    }
-    if !out.is_dir() {
-        return Err(InputError::value(
-            "--out",
-            format!("{} exists and is not a folder", out.display()),
-        ));
-    }
-    let empty = std::fs::read_dir(out)
-        .map(|mut d| d.next().is_none())
-        .unwrap_or(false);
-    if empty || out.join(MARKER).is_file() {
-        return Ok(());
-    }
-    Err(InputError::value(
-        "--out",
-        format!(
-            "{} is a non-empty folder that raps did not write (no {MARKER} file): refusing to replace it; pick another folder or empty it",
-            out.display()
-        ),
-    ))
+/// Checks, before any work, that `out` may receive a report folder of kind `kind`
+/// (e.g. `validation`).
+pub fn check_replaceable(out: &Path, kind: &str) -> FsResult<DirState> {
+    let k = Kind {
+        name: kind,
+        known: &|_| false,
+        signed: &|_| false,
+    };
+    marker::check_replaceable(out, &k, &format!("the {kind} report"))
 }
 
-/// Writes the marker into a folder being filled.
-pub fn write_marker(dir: &Path, kind: &str, version: u32) -> Result<(), FsError> {
-    let text = serde_json::json!({ "kind": kind, "version": version }).to_string();
-    write_atomic(&dir.join(MARKER), text.as_bytes())
+/// Seals a folder being filled (call it last): the marker lists everything in it.
+pub fn seal(dir: &Path, kind: &str) -> FsResult<()> {
+    marker::seal(dir, kind)
 }

@@ -365,16 +365,19 @@ pub fn blocks(v: &Validation, command: &str) -> Result<Vec<Block>, CalibError> {
     Ok(b)
 }
 
+/// Marker kind of a validation report folder.
+pub const MARKER_KIND: &str = "validation";
+
 /// Writes `validation.json`, `report.md`, `report.html` and `figures/*.svg` into `out`
 /// atomically; refuses a non-empty folder raps did not write.
 pub fn write_report(out: &Path, v: &Validation, command: &str) -> Result<(), CalibError> {
-    outdir::check_replaceable(out)?;
+    outdir::check_replaceable(out, MARKER_KIND)?;
     let blocks = blocks(v, command)?;
     let json = serde_json::to_string_pretty(v).map_err(|e| CalibError::Problem(e.to_string()))?;
     crate::fsio::replace_dir(out, |dir| -> Result<(), CalibError> {
         write_doc(dir, &format!("Validation: {}", v.log), &blocks)?;
         crate::fsio::write_atomic(&dir.join("validation.json"), json.as_bytes())?;
-        outdir::write_marker(dir, "validation", 1)?;
+        outdir::seal(dir, MARKER_KIND)?;
         Ok(())
     })
 }

@@ -72,6 +72,7 @@ pub struct UncertaintyArgs {
 }
 
 pub fn run(a: &UncertaintyArgs) -> Result<()> {
+    crate::calib::outdir::check_replaceable(&a.out, report::MARKER_KIND)?;
     let src = sources(&a.model);
     let base = a.model.params()?;
     let dists = dist::load(&a.distributions, &base)?;
@@ -170,13 +171,17 @@ pub fn run(a: &UncertaintyArgs) -> Result<()> {
             );
         }
         let b = &an.break_even;
+        let shown = |v: Option<f64>, digits: usize| match v {
+            Some(x) => format!("{x:.digits$}"),
+            None => "none in range".into(),
+        };
         println!(
-            "break-even: fuel price {:?} $/L, battery price scale {:?}, {} {:?} (idle {:?} L/h)",
-            b.fuel_price_per_l,
-            b.battery_price_scale,
+            "break-even: fuel price {} $/L, battery price scale {}, {} {} (idle {} L/h)",
+            shown(b.fuel_price_per_l, 3),
+            shown(b.battery_price_scale, 3),
             b.idle.path,
-            b.idle.value,
-            b.idle.idle_fuel_lph_at_break_even
+            shown(b.idle.value, 3),
+            shown(b.idle.idle_fuel_lph_at_break_even, 3)
         );
         println!(
             "{} scenarios × {} designs: Monte Carlo {:.1} s, total {:.1} s, {} evaluator calls",

@@ -30,6 +30,9 @@ pub struct ValidateArgs {
 }
 
 pub fn run(a: &ValidateArgs) -> Result<()> {
+    if let Some(out) = &a.out {
+        crate::calib::outdir::check_replaceable(out, crate::calib::validate::MARKER_KIND)?;
+    }
     let log = Log::load(&a.log)?;
     let mut params = a.model.params()?;
     let sets_soc = a

@@ -133,8 +133,20 @@ pub fn markdown(blocks: &[Block]) -> String {
     s
 }
 
+/// A table cell for Markdown: a `|` inside it would end the cell.
+fn cell_md(c: &str) -> String {
+    c.replace('|', "\\|")
+}
+
 fn table_md(s: &mut String, t: &Table) {
-    let _ = writeln!(s, "| {} |", t.header.join(" | "));
+    let row = |cells: &[String]| {
+        cells
+            .iter()
+            .map(|c| cell_md(c))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    };
+    let _ = writeln!(s, "| {} |", row(&t.header));
     let align: Vec<&str> = (0..t.header.len())
         .map(|i| {
             if t.numeric && i > 0 && !t.text_columns.contains(&i) {
@@ -146,7 +158,7 @@ fn table_md(s: &mut String, t: &Table) {
         .collect();
     let _ = writeln!(s, "|{}|", align.join("|"));
     for r in &t.rows {
-        let _ = writeln!(s, "| {} |", r.join(" | "));
+        let _ = writeln!(s, "| {} |", row(r));
     }
     s.push('\n');
 }

@@ -86,8 +86,8 @@ pub fn verdict(a: &Analysis) -> String {
         })
         .unwrap_or_else(|| format!("{} years", num(h)));
     let mut s = format!(
-        "In {:.0} % of {} scenarios the best design at nominal assumptions ({}) pays back within {years}; its expected total saving is {} (10–90 %: {} to {}), and the worst {:.0} % of scenarios average {}.",
-        100.0 * o.p_payback_within_horizon,
+        "In {} of {} scenarios the best design at nominal assumptions ({}) pays back within {years}; its expected total saving is {} (10–90 %: {} to {}), and the worst {:.0} % of scenarios average {}.",
+        share(o.p_payback_within_horizon),
         a.scenarios,
         o.design,
         usd(o.mean_total_saving_usd),
@@ -200,9 +200,9 @@ fn design_row(s: &DesignStats, role: &str) -> Vec<String> {
         usd(s.quantiles_total_saving_usd[3]),
         usd(s.quantiles_total_saving_usd[5]),
         usd(s.cvar_total_saving_usd),
-        format!("{:.0} %", 100.0 * s.p_payback_within_horizon),
+        share(s.p_payback_within_horizon),
         num(s.quantiles_payback_years[1]),
-        format!("{:.0} %", 100.0 * s.p_feasible),
+        share(s.p_feasible),
     ]
 }
 
@@ -458,15 +458,7 @@ pub fn designs_csv(a: &Analysis) -> String {
         let _ = write!(s, ",p{:02.0}_total_saving_usd", 100.0 * q);
     }
     s += ",cvar_total_saving_usd,p_payback_within_horizon,p10_payback_years,p50_payback_years,p90_payback_years,p_feasible\n";
-    let f = |v: f64| {
-        if v.is_finite() {
-            format!("{v}")
-        } else if v > 0.0 {
-            "inf".into()
-        } else {
-            "nan".into()
-        }
-    };
+    let f = number;
     for d in &a.designs {
         let _ = write!(
             s,
@@ -517,16 +509,17 @@ pub fn scenarios_csv(a: &Analysis) -> String {
         }
         for (i, _) in &rep {
             let j = k * o.designs + i;
-            let p = o.payback_years[j];
+            // An infeasible scenario never pays back (as in the statistics).
+            let p = if o.feasible[j] {
+                o.payback_years[j]
+            } else {
+                f64::INFINITY
+            };
             let _ = write!(
                 s,
-                ",{:.2},{},{}",
-                o.total_saving_usd[j],
-                if p.is_finite() {
-                    format!("{p:.4}")
-                } else {
-                    "inf".into()
-                },
+                ",{},{},{}",
+                number(o.total_saving_usd[j]),
+                number(p),
                 o.feasible[j]
             );
         }
@@ -535,9 +528,37 @@ pub fn scenarios_csv(a: &Analysis) -> String {
     s
 }
 
+/// A probability as a percentage that never rounds a rare event to 0 % or a near-certain one
+/// to 100 %: whole per cent, with one decimal (or "< 0.1 %", "> 99.9 %") near the ends.
+fn share(p: f64) -> String {
+    let pc = 100.0 * p;
+    if p <= 0.0 || p >= 1.0 || (1.0..=99.0).contains(&pc) {
+        format!("{pc:.0} %")
+    } else if pc < 0.1 {
+        "< 0.1 %".into()
+    } else if pc > 99.9 {
+        "> 99.9 %".into()
+    } else {
+        format!("{pc:.1} %")
+    }
+}
+
+/// A CSV number: shortest round-trip text, `inf`/`-inf`/`nan` for non-finite values
+/// ([`crate::nonfinite`]).
+fn number(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        crate::nonfinite::text(v).into()
+    }
+}
+
+/// Marker kind of an uncertainty report folder.
+pub const MARKER_KIND: &str = "uncertainty";
+
 /// Writes the report folder.
 pub fn write(out: &Path, a: &Analysis, command: &str) -> Result<(), UncertaintyError> {
-    outdir::check_replaceable(out)?;
+    outdir::check_replaceable(out, MARKER_KIND)?;
     let blocks = blocks(a, command)?;
     let json =
         serde_json::to_string_pretty(a).map_err(|e| UncertaintyError::Problem(e.to_string()))?;
@@ -547,7 +568,7 @@ pub fn write(out: &Path, a: &Analysis, command: &str) -> Result<(), UncertaintyE
         crate::fsio::write_atomic(&dir.join("analysis.json"), json.as_bytes())?;
         crate::fsio::write_atomic(&dir.join("designs.csv"), dc.as_bytes())?;
         crate::fsio::write_atomic(&dir.join("scenarios.csv"), sc.as_bytes())?;
-        outdir::write_marker(dir, "uncertainty", 1)?;
+        outdir::seal(dir, MARKER_KIND)?;
         Ok(())
     })
 }

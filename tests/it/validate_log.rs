@@ -2,7 +2,7 @@
 
 use crate::calibrate::data;
 use raps::calib::log::{Channel, Log};
-use raps::calib::{outdir, synth, validate};
+use raps::calib::{synth, validate};
 use raps::cycle::ServiceLoad;
 use raps::design::Design;
 use raps::sim::Case;
@@ -58,7 +58,7 @@ fn the_report_folder_is_atomic_and_guarded() {
     let out = dir.path().join("val");
     validate::write_report(&out, &v, "raps validate").unwrap();
     let marker: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join(outdir::MARKER)).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join(raps::fsio::marker::MARKER)).unwrap()).unwrap();
     assert_eq!(marker["kind"], "validation");
     for f in [
         "report.md",
@@ -70,6 +70,14 @@ fn the_report_folder_is_atomic_and_guarded() {
         assert!(out.join(f).is_file(), "{f}");
     }
     validate::write_report(&out, &v, "raps validate").unwrap();
+    // A file added by hand to a raps folder is never replaced with it.
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let e = validate::write_report(&out, &v, "raps validate")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("notes.txt"), "{e}");
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    std::fs::remove_file(out.join("notes.txt")).unwrap();
     let mine = dir.path().join("mine");
     std::fs::create_dir(&mine).unwrap();
     std::fs::write(mine.join("notes.txt"), "keep").unwrap();
