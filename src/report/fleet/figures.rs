@@ -38,7 +38,8 @@ pub fn budget_curve(s: &FleetStudy) -> Result<Block, ReportError> {
         s.plan.solved_usd.max(1.0),
         f.last().map_or(0.0, |p| p.saving_usd),
     ));
-    let top = pts.iter().map(|p| p.1).fold(0.0, f64::max);
+    // The budget line spans the curve's height (some height when nothing saves money).
+    let top = pts.iter().map(|p| p.1).fold(1.0, f64::max);
     let mut series = vec![Series::new("best saving for the budget", pts)];
     if let Some(b) = s.plan.budget_usd {
         series.push(Series::new(

@@ -198,7 +198,7 @@ fn fleet(s: &FleetStudy) -> String {
         })
         .collect();
     format!(
-        "**Fleet totals** (each vehicle's optimum where it pays): fuel {} → {} L/yr ({}), CO₂ −{:.1} t/yr ({}); capex {}{spread}.",
+        "**Fleet totals** (each vehicle's optimum where it pays): fuel {} → {} L/yr ({}), CO₂ saved {:.1} t/yr ({}); capex {}{spread}.",
         thousands(conv),
         thousands(conv - saved),
         signed_pct(if conv > 0.0 {
