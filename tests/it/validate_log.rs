@@ -57,8 +57,10 @@ fn the_report_folder_is_atomic_and_guarded() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("val");
     validate::write_report(&out, &v, "raps validate").unwrap();
-    let marker: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join(raps::fsio::marker::MARKER)).unwrap()).unwrap();
+    let marker: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join(raps::fsio::marker::MARKER)).unwrap(),
+    )
+    .unwrap();
     assert_eq!(marker["kind"], "validation");
     for f in [
         "report.md",
@@ -76,7 +78,10 @@ fn the_report_folder_is_atomic_and_guarded() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("notes.txt"), "{e}");
-    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
     std::fs::remove_file(out.join("notes.txt")).unwrap();
     let mine = dir.path().join("mine");
     std::fs::create_dir(&mine).unwrap();
