@@ -76,6 +76,7 @@ pub struct StudyArgs {
 impl StudyArgs {
     pub fn config(&self) -> StudyConfig {
         let d = StudyConfig::default();
+        let soc_step = if self.full { 0.01 } else { self.soc_step };
         StudyConfig {
             cycles: if self.cycles.is_empty() {
                 d.cycles
@@ -83,7 +84,7 @@ impl StudyArgs {
                 self.cycles.clone()
             },
             banks: self.banks.clone(),
-            soc_step: if self.full { 0.01 } else { self.soc_step },
+            soc_step,
             battery_budget: self.battery_budget,
             ga: d
                 .ga
@@ -97,7 +98,7 @@ impl StudyArgs {
                 .with_seed(self.seed),
             chunk: d.chunk,
             depends: !self.no_depends,
-            search: d.search,
+            search: crate::study::search::SearchConfig::for_step(soc_step),
         }
     }
 }

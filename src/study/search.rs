@@ -46,6 +46,26 @@ impl Default for SearchConfig {
     }
 }
 
+/// SOC spacing of the coarse pass, whatever the grid's step.
+pub const COARSE_SPACING: f64 = 0.06;
+
+impl SearchConfig {
+    /// The default search on a grid of `soc_step`: the coarse pass keeps one threshold in
+    /// `round(COARSE_SPACING / soc_step)` (3 on the 0.02 grid, 6 on the full 0.01 grid, so
+    /// the coarse pass costs the same on both); the refinement walks the grid's own steps.
+    pub fn for_step(soc_step: f64) -> SearchConfig {
+        let coarse = if soc_step.is_finite() && soc_step > 0.0 {
+            (COARSE_SPACING / soc_step).round().clamp(1.0, 1000.0) as u32
+        } else {
+            SearchConfig::default().coarse
+        };
+        SearchConfig {
+            coarse,
+            ..SearchConfig::default()
+        }
+    }
+}
+
 /// What the search found.
 #[derive(Debug, Clone, Serialize)]
 pub struct Found {
