@@ -284,7 +284,7 @@ pub fn run(
                 out.horizon_years[s] = sets[i].economics.years;
                 for (d, e) in ev.iter().enumerate() {
                     out.total_saving_usd[s * nd + d] = e.costs.total_saving;
-                    out.payback_years[s * nd + d] = e.costs.payback_years;
+                    out.payback_years[s * nd + d] = e.costs.net_payback_years;
                     out.feasible[s * nd + d] = e.feasible;
                 }
             },

@@ -291,7 +291,7 @@ pub fn analyse(
                 design: designs[d].label(cat),
                 bank: cat.bank[designs[d].bank].name.clone(),
                 nominal_total_saving_usd: e.costs.total_saving,
-                nominal_payback_years: e.costs.payback_years,
+                nominal_payback_years: e.costs.net_payback_years,
                 nominal_feasible: e.feasible,
                 mean_total_saving_usd: mean,
                 sd_total_saving_usd: sd,

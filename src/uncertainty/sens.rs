@@ -3,10 +3,12 @@
 //! - Sensitivities: each parameter at its distribution's 10th and 90th percentile, the
 //!   others at nominal; the optimum design's total saving at each (a tornado chart).
 //! - Break-even fuel price (closed form: the saving is linear in the price,
-//!   `S(p) = (F_conv − F_raps)·p·D − plug-in − initial`, so `p* = (plug-in + initial) /
-//!   ((F_conv − F_raps)·D)` with D the horizon's days).
+//!   `S(p) = (F_conv − F_raps)·p·D − plug-in − initial − replacements`, so
+//!   `p* = (plug-in + initial + replacements) / ((F_conv − F_raps)·D)` with D the horizon's
+//!   days; replacements are 0 unless `economics.battery_replacement`).
 //! - Break-even battery price scale k on every bank's `price_usd` (closed form:
-//!   `S(k) = fuel saving − plug-in − n·price·k·(1 + tax) − accessories − generator`).
+//!   `S(k) = fuel saving − plug-in − (1 + r)·n·price·k·(1 + tax) − accessories − generator`,
+//!   r the replacements counted within the horizon).
 //! - Break-even idle fuel rate, through the parameter that sets it (default
 //!   `vehicle.engine.resist_torque_nm`, T_R; any path): the saving is not linear in it, so
 //!   it is bracketed by a 9-point scan of its range (one multi-case evaluator call) and
@@ -181,13 +183,16 @@ pub fn break_even(
     let econ = &p.economics;
     let days = econ.horizon_days();
     let litres_saved = (e.conventional_fuel_l_per_day - e.fuel_l_per_day) * days;
-    let fuel_price =
-        (litres_saved > 0.0).then(|| (e.costs.plug_in + e.costs.initial) / litres_saved);
+    // Replacements (0 unless `economics.battery_replacement`) are bought at the bank price
+    // too: they join the fixed cost of the fuel break-even and scale with the battery price.
+    let replacement = e.costs.replacement;
+    let fuel_price = (litres_saved > 0.0)
+        .then(|| (e.costs.plug_in + e.costs.initial + replacement) / litres_saved);
     let bank = &p.banks.bank[e.design.bank];
     let battery = e.design.banks as f64 * bank.price_usd * (1.0 + econ.battery_tax);
     let fixed = e.costs.initial - battery;
     let scale = if battery > 0.0 {
-        let k = (e.costs.fuel_saving - e.costs.plug_in - fixed) / battery;
+        let k = (e.costs.fuel_saving - e.costs.plug_in - fixed) / (battery + replacement);
         (k >= 0.0).then_some(k)
     } else {
         None

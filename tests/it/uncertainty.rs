@@ -131,9 +131,10 @@ fn vehicle_scenarios_are_multi_case_batches_matching_the_reference() {
     assert_eq!(a.sensitivities.len(), 2);
 }
 
-#[test]
-fn break_even_values_zero_the_saving() {
-    let req = request(PRICES, 20);
+/// The break-even values of an analysis on top of `base` overrides zero the saving.
+fn check_break_even(base: &[&str]) -> uncertainty::Analysis {
+    let mut req = request(PRICES, 20);
+    req.sources.set = base.iter().map(|s| s.to_string()).collect();
     let mut ev = CpuEvaluator::new(Some(2));
     let a = uncertainty::analyse(&req, &mut ev, &mut ()).unwrap();
     let be = &a.break_even;
@@ -143,8 +144,10 @@ fn break_even_values_zero_the_saving() {
     )
     .unwrap();
     let saving = |sets: Vec<String>| {
+        let mut all: Vec<String> = base.iter().map(|s| s.to_string()).collect();
+        all.extend(sets);
         let p = Params::load(&ParamSources {
-            set: sets,
+            set: all,
             ..Default::default()
         })
         .unwrap();
@@ -169,6 +172,37 @@ fn break_even_values_zero_the_saving() {
         let s = saving(vec![format!("vehicle.engine.resist_torque_nm={t:?}")]);
         assert!(s.abs() < 5.0, "saving at the T_R break-even: {s}");
         assert!(be.idle.idle_fuel_lph_at_break_even.unwrap() > be.idle.idle_fuel_lph_nominal);
+    }
+    // Paying back within the horizon (net payback) is the same event as a positive saving.
+    let n = a.outcomes.scenarios();
+    for (d, st) in a.designs.iter().enumerate() {
+        let positive = (0..n)
+            .filter(|&k| {
+                let j = k * a.outcomes.designs + d;
+                a.outcomes.feasible[j] && a.outcomes.total_saving_usd[j] > 0.0
+            })
+            .count() as f64
+            / n as f64;
+        assert!(
+            (st.p_payback_within_horizon - positive).abs() < 1e-12,
+            "{}: P(payback) {} against P(saving > 0) {positive}",
+            st.design,
+            st.p_payback_within_horizon
+        );
+    }
+    a
+}
+
+#[test]
+fn break_even_values_zero_the_saving() {
+    let a = check_break_even(&[]);
+    // With battery replacements priced in, the break-evens account for them.
+    let r = check_break_even(&["economics.battery_replacement=true"]);
+    if let (Some(p0), Some(p1)) = (a.break_even.fuel_price_per_l, r.break_even.fuel_price_per_l) {
+        assert!(
+            p1 >= p0,
+            "replacements cannot lower the break-even fuel price"
+        );
     }
     // The report folder.
     let dir = tempfile::tempdir().unwrap();
