@@ -35,7 +35,7 @@ pub struct ObservationFit {
     /// `residual / value`.
     #[serde(with = "nonfinite")]
     pub relative: f64,
-    /// `residual / σ` (a trace: the RMS of the per-sample residuals in σ).
+    /// `residual / σ` (a trace: its RMS difference / σ, the root of its share of χ²).
     pub in_sigma: f64,
     /// A trace's RMS difference (NaN for scalars).
     #[serde(with = "nonfinite")]
@@ -199,8 +199,10 @@ pub fn calibrate(
         let model_v = mean(&solved.pred[rng.clone()]);
         let residual = model_v - value;
         let trace = o.quantity.is_trace();
+        // A trace's residuals are weighted 1/(σ·√N) (it counts as one observation), so the
+        // root of their squares' sum is RMS/σ, the trace's share of χ² in σ units.
         let in_sigma = if trace {
-            (r[rng.clone()].iter().map(|v| v * v).sum::<f64>() / n.max(1) as f64).sqrt()
+            r[rng.clone()].iter().map(|v| v * v).sum::<f64>().sqrt()
         } else {
             residual / o.sigma
         };

@@ -291,6 +291,10 @@ impl ObservationSet {
                     )
                 })?
             } else {
+                // A RAPS van on a measured log starts where the log does, whatever it measures.
+                if let (Some(l), Some(_)) = (&log, &design) {
+                    soc_initial = l.initial_soc();
+                }
                 let v = match (r.value, &log) {
                     (Some(v), _) => v,
                     (None, Some(l)) => {
