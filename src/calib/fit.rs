@@ -366,7 +366,11 @@ pub fn uncertainty(r: &[f64], j: &DMatrix<f64>, observations: usize) -> Uncertai
     let insensitive: Vec<usize> = (0..n).filter(|&k| d[k].is_nan() || d[k] <= 0.0).collect();
     let nan = vec![vec![f64::NAN; n]; n];
     if !insensitive.is_empty() {
-        return Uncertainty {
+        // The parameters the observations see keep their statistics (from their own columns,
+        // with this fit's s²); one the observations cannot see has an infinite standard
+        // error and no correlations, and JᵀJ as a whole is singular.
+        let keep: Vec<usize> = (0..n).filter(|k| !insensitive.contains(k)).collect();
+        let mut u = Uncertainty {
             covariance: nan.clone(),
             correlation: nan,
             std_error: vec![f64::INFINITY; n],
@@ -378,6 +382,20 @@ pub fn uncertainty(r: &[f64], j: &DMatrix<f64>, observations: usize) -> Uncertai
             condition_number: f64::INFINITY,
             insensitive,
         };
+        if !keep.is_empty() {
+            let sub = DMatrix::from_fn(m, keep.len(), |i, c| j[(i, keep[c])]);
+            let su = uncertainty(r, &sub, observations);
+            let ratio = s2 / su.s2;
+            for (a, &p) in keep.iter().enumerate() {
+                u.std_error[p] = su.std_error[a] * ratio.sqrt();
+                u.std_error_sigma_absolute[p] = su.std_error_sigma_absolute[a];
+                for (b, &q) in keep.iter().enumerate() {
+                    u.covariance[p][q] = su.covariance[a][b] * ratio;
+                    u.correlation[p][q] = su.correlation[a][b];
+                }
+            }
+        }
+        return u;
     }
     let scaled = DMatrix::from_fn(n, n, |p, q| a[(p, q)] / (d[p] * d[q]));
     let eig = nalgebra::SymmetricEigen::new(scaled);
@@ -472,5 +490,31 @@ mod tests {
         assert!((u.covariance[1][1] - s2 * 0.2).abs() < 1e-12);
         assert!((u.correlation[0][1] + 0.3 / (0.7f64 * 0.2).sqrt()).abs() < 1e-12);
         assert_eq!(round_sig(23.456789, 5), 23.457);
+    }
+
+    #[test]
+    fn a_parameter_nothing_sees_leaves_the_others_statistics() {
+        // The straight line with a third, all-zero column: a and b keep their covariance
+        // (with the fit's own s², one more parameter in the degrees of freedom).
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let r = [0.1, -0.2, 0.15, -0.05, 0.02];
+        let line = DMatrix::from_fn(5, 2, |i, k| if k == 0 { 1.0 } else { t[i] });
+        let with_dead = DMatrix::from_fn(5, 3, |i, k| match k {
+            0 => 1.0,
+            1 => t[i],
+            _ => 0.0,
+        });
+        let (a, u) = (uncertainty(&r, &line, 5), uncertainty(&r, &with_dead, 5));
+        assert_eq!(u.insensitive, vec![2]);
+        assert_eq!(u.dof, 2);
+        let ratio = u.s2 / a.s2;
+        for p in 0..2 {
+            assert!((u.std_error[p] - a.std_error[p] * ratio.sqrt()).abs() < 1e-12);
+            for q in 0..2 {
+                assert!((u.correlation[p][q] - a.correlation[p][q]).abs() < 1e-12);
+            }
+        }
+        assert!(u.std_error[2].is_infinite() && u.correlation[0][2].is_nan());
+        assert!(u.condition_number.is_infinite());
     }
 }
