@@ -2,7 +2,7 @@
 # Regenerates src/presets/thesis_like.toml: the default van calibrated with `raps calibrate`
 # to what the thesis reports (Table 4-7's fuels on both days and the idle rate its savings
 # imply; scripts/thesis_like_observations.toml). This script is the preset's source of truth:
-# rerun it whenever the model changes (e.g. the regen rule of MODEL.md §9), then commit both.
+# rerun it whenever the model changes (e.g. the regen rule of docs/model.md §9), then commit both.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo run --release --quiet -- calibrate \
@@ -16,12 +16,12 @@ cargo run --release --quiet -- calibrate \
   --name thesis_like \
   --description "GMC Savana 2500 calibrated to the thesis' Table 4-7 fuels and the idle rate its savings imply (closest defensible fit, not an exact one)" \
   --note "Bounds are what we call defensible: T_R 5-60 N·m (accessories and idle losses), e 0.30-0.42 (gasoline Willans slope)," \
-  --note "η_aux 0.5-1 (belt-driven reefer compressor), idle 550-900 rpm. p_LG stays at MODEL.md's 0.60 bar: with T_R it is" \
+  --note "η_aux 0.5-1 (belt-driven reefer compressor), idle 550-900 rpm. p_LG stays at the default's 0.60 bar: with T_R it is" \
   --note "a second constant loss torque that the fuel figures cannot tell apart. No set within these bounds is within 3 % of all" \
   --note "four Table 4-7 numbers: the industry day's saving (2.36 L/day, 15 %) exceeds what this model can save there — the fuel" \
   --note "of its 1667 s of avoided idling plus the reefer energy moved off the engine — so the fit trades that day's conventional" \
   --note "fuel (too low) against its RAPS fuel, and parameters at a bound show where the thesis pulls past defensible values." \
-  --note "Rerun scripts/calibrate-thesis-like.sh after any model change (e.g. MODEL.md §9's energy-conserving regen rule): the" \
+  --note "Rerun scripts/calibrate-thesis-like.sh after any model change (e.g. docs/model.md §9's energy-conserving regen rule): the" \
   --note "fitted values and residuals below hold for the model whose fingerprint is given above, and only for it." \
   --json-out target/thesis_like_calibration.json \
   --out src/presets/thesis_like.toml "$@"

@@ -1,5 +1,5 @@
 //! `fit-generator`: bench points → the generator's speed-indexed maximum-current and
-//! efficiency tables (MODEL.md §7; thesis Figs. 5-8 and 5-9).
+//! efficiency tables (docs/model.md §7; thesis Figs. 5-8 and 5-9).
 //!
 //! Bench CSV columns: `speed_rpm` (generator shaft), `current_a`, `voltage_v`, and
 //! `torque_nm` (shaft) or `shaft_power_w`. The fit:

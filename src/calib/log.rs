@@ -362,7 +362,7 @@ impl Log {
 
     /// Measured values per step k = 1..n: a state (SOC) at the step's end `t_k`; a rate
     /// (current, voltage, fuel rate, engine speed) as the sample at `t_{k−1}`, held over the
-    /// step — the zero-order hold the model applies to the service load (MODEL.md §1).
+    /// step — the zero-order hold the model applies to the service load (docs/model.md §1).
     pub fn on_steps(&self, ch: Channel) -> Option<Vec<f64>> {
         let y = self.channels.get(&ch)?;
         let n = y.len() - 1;

@@ -21,7 +21,7 @@ pub struct PresetMeta<'a> {
 
 /// The model version the preset was fitted with: the crate version and a fingerprint of the
 /// model — the default van's figures for one design on the industry day, which change
-/// whenever an equation or a controller rule changes (e.g. MODEL.md §9's regen rule).
+/// whenever an equation or a controller rule changes (e.g. docs/model.md §9's regen rule).
 pub fn model_version() -> String {
     let fp = (|| -> Option<String> {
         let p = Params::defaults();

@@ -123,7 +123,7 @@ fn wheel_only_regen_shows_its_free_shaft_work() {
             sim::raps::simulate_with_ledger(&surplus, &surplus.design_model(&d(&surplus)), &mut ());
         assert_closes(&fl, name);
         assert_closes(&sl, name);
-        // MODEL.md §9: up to T_R·ω_E of free shaft power, 0.08–0.28 kWh/day on these days
+        // docs/model.md §9: up to T_R·ω_E of free shaft power, 0.08–0.28 kWh/day on these days
         // (of shaft work; the generator turns part of it into electricity).
         let kwh = fl.free_shaft_j / 3.6e6;
         eprintln!(
