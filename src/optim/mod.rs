@@ -9,6 +9,7 @@
 //! by [`BankBounds::repair`].
 
 pub mod ga;
+mod moves;
 pub mod objective;
 pub mod sa;
 pub mod together;

@@ -28,7 +28,7 @@
 //!
 //! Deterministic for a seed: one [`StdRng`] drawn in chain order, no threads.
 
-use super::ga::{
+use super::moves::{
     Genes, Tracker, bounds, gauss, random_design, step_count, switch_bank, threshold_range,
 };
 use super::{ConfigError, Outcome, Problem, Score, Space};
