@@ -1,12 +1,14 @@
 //! Reference path speed: one design over the `general` day (18040 steps), with and without
-//! the energy ledger; and the CPU batch path (lockstep groups, one thread) with and without
-//! it. Target (issue 2): ≥ 20 million design-steps per second on one core.
+//! the energy ledger (target: ≥ 20 million design-steps per second on one core); the CPU
+//! batch backend on one thread, every CPU path this machine has side by side (scalar
+//! lockstep, AVX2, AVX-512: target ≥ 2e8 design-steps/s), and the ledger (scalar path).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use raps::cycle::{self, ServiceLoad};
 use raps::design::{Design, random_designs};
 use raps::eval::Evaluator;
 use raps::eval::cpu::CpuEvaluator;
+use raps::eval::simd::CpuPath;
 use raps::params::Params;
 use raps::sim::{self, Case};
 use std::hint::black_box;
@@ -33,17 +35,28 @@ fn bench(c: &mut Criterion) {
     });
     g.finish();
 
-    let designs = random_designs(&case.params.banks, case.peak_service_w, 64, 12, 7);
+    // One thread, each path on the same 1024 designs (results are the same bits on every
+    // path; the tests check that, this only times them).
+    let designs = random_designs(&case.params.banks, case.peak_service_w, 1024, 12, 7);
+    let mut g = c.benchmark_group("cpu_paths_1_thread");
+    g.throughput(Throughput::Elements((case.len() * designs.len()) as u64));
+    g.sample_size(10);
+    for path in CpuPath::ALL.into_iter().filter(|p| p.available()) {
+        let mut ev = CpuEvaluator::with_path(Some(1), path).unwrap();
+        g.bench_function(format!("general_1024_designs_{path}"), |b| {
+            b.iter(|| ev.days(black_box(&case), black_box(&designs)).unwrap())
+        });
+    }
+    g.finish();
+
+    let designs = &designs[..64];
     let mut ev = CpuEvaluator::new(Some(1));
-    let mut g = c.benchmark_group("cpu_batch_1_thread");
+    let mut g = c.benchmark_group("cpu_ledger_1_thread");
     g.throughput(Throughput::Elements((case.len() * designs.len()) as u64));
     g.sample_size(20);
-    g.bench_function("general_64_designs", |b| {
-        b.iter(|| ev.days(black_box(&case), black_box(&designs)).unwrap())
-    });
     g.bench_function("general_64_designs_ledger", |b| {
         b.iter(|| {
-            ev.days_with_ledger(black_box(&case), black_box(&designs))
+            ev.days_with_ledger(black_box(&case), black_box(designs))
                 .unwrap()
         })
     });
