@@ -1,7 +1,7 @@
 //! Calibration, generator fitting and validation against measurements (the thesis'
 //! chapter 5 made repeatable):
 //!
-//! - [`calibrate`]: fit any `--set` parameters, within bounds, to observations
+//! - [`mod@calibrate`]: fit any `--set` parameters, within bounds, to observations
 //!   ([`observe`]) by bounded nonlinear least squares ([`fit`]) over the bulk evaluator
 //!   ([`model`]); statistics and warnings; a vehicle preset with the fitted values
 //!   ([`preset`]);

@@ -14,7 +14,7 @@
 //! - `raps fleet run MANIFEST --out DIR` ([`run`]): per-vehicle optima, the fleet-standard
 //!   design, totals, the retrofit order under the budget and break-even prices, as a report;
 //! - `raps fleet sweep MANIFEST --out FILE.csv [--shard K/N]` and `raps fleet merge`
-//!   ([`sweep`]): the sharded, resumable evaluation behind it, for many machines;
+//!   (`sweep`): the sharded, resumable evaluation behind it, for many machines;
 //! - `raps fleet bench` ([`bench`]): a synthetic fleet in memory, timed.
 
 mod bench;

@@ -1,7 +1,7 @@
 //! The generator catalogue: named belt alternators and PTO generators
 //! ([`GeneratorCatalogue`]), embedded (`src/presets/generators.toml`) or from a user file. Each
 //! entry is a vehicle preset's `[generator]` table plus a `name`, checked by the same rules as
-//! [`Vehicle::validate`] (a vehicle is built around it and validated).
+//! [`crate::params::validate::vehicle`] (a vehicle is built around it and validated).
 
 use super::key_line;
 use crate::error::{InputError, read_text, toml_error};
@@ -51,7 +51,7 @@ struct CatalogueFile {
     generator: Vec<Spanned<NamedGenerator>>,
 }
 
-/// Checks a generator with the rules of [`Vehicle::validate`] (which live in
+/// Checks a generator with the rules of [`crate::params::validate::vehicle`] (which live in
 /// `params::validate`), naming fields `at.field`.
 pub fn check_generator(at: &str, g: &Generator) -> Result<(), Violation> {
     static BASE: OnceLock<Vehicle> = OnceLock::new();

@@ -18,7 +18,7 @@
 //! - [`analysis`]: per-vehicle optima, the fleet-standard design, totals, the retrofit
 //!   order under the budget, break-even fuel prices;
 //! - [`sweep`]: the sharded, resumable fleet sweep (CSV rows through the verified machinery
-//!   of [`crate::sweep`]); [`bench`]: a synthetic fleet in memory, timed.
+//!   of [`crate::sweep`]); [`mod@bench`]: a synthetic fleet in memory, timed.
 
 pub mod analysis;
 pub mod bench;

@@ -108,7 +108,7 @@ const KEEP_CASES: usize = 64;
 impl ModelCache {
     /// Makes sure every (case, bank, count) of `items` is cached, building the missing ones
     /// in parallel; returns each call case's slot. Evicts the least recently used cases
-    /// beyond [`KEEP_CASES`] that the call does not use.
+    /// beyond `KEEP_CASES` that the call does not use.
     pub fn prepare(&mut self, cases: &[&Case], items: Items) -> Vec<u32> {
         // Most recently used last: the call's cases move to the end.
         for c in cases {

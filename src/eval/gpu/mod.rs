@@ -12,7 +12,7 @@
 //! - [`kernel`]: the assembled WGSL source and the pipelines (override `LEDGER`);
 //! - [`context`]: device, features, pipelines, case sets on the device (cached by ids);
 //! - [`dispatch`]: the two chunk buffer sets, one chunk's submission and readback;
-//! - [`run`]: a batch through the kernel, chunks double-buffered, with retries and the CPU
+//! - `run`: a batch through the kernel, chunks double-buffered, with retries and the CPU
 //!   fallback;
 //! - [`timing`]: where a batch's time goes ([`timing::Breakdown`]) and the precision
 //!   setting and its calibration.

@@ -41,7 +41,7 @@ pub trait Lanes:
     type M: Mask;
     /// Lanes in one value.
     const LANES: usize;
-    /// Vectors in one value (`G` for a [`Bundle`], else 1); lane `l` is in group
+    /// Vectors in one value (`G` for a bundle, else 1); lane `l` is in group
     /// `l / (LANES / GROUPS)`.
     const GROUPS: usize;
 

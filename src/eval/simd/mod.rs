@@ -6,7 +6,7 @@
 //! - [`days`]: a multi-case batch on a vector path. Designs are sorted by (case, bank,
 //!   count); a (bank, count) with at least [`TABLE_MIN_DESIGNS`] designs gets a step table
 //!   (`table`) that its full vectors read, the rest share vectors whose lanes prepare each
-//!   moving step themselves. Bundles of [`kernel::BUNDLE`] vectors, of every case, run in one
+//!   moving step themselves. Bundles of `kernel::BUNDLE` vectors, of every case, run in one
 //!   rayon region.
 //!
 //! Inside: `lanes` (the [`lanes::Lanes`] trait, `f64` and bundles), `x86` (AVX-512, AVX2),

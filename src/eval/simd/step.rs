@@ -295,7 +295,7 @@ impl<V: Lanes> LaneDesigns<V> {
     /// Lane `l` is `models[l]` (its (bank, count)'s model) with thresholds
     /// `thresholds[l] = [SOC_low, SOC_high]`, its curve at `ocv_off[l]` in `tables`.
     ///
-    /// Panics unless every lane's curve lies inside `tables` (what [`ocv`]'s gathers rely on).
+    /// Panics unless every lane's curve lies inside `tables` (what `ocv`'s gathers rely on).
     #[inline(always)]
     pub fn new(
         models: &[&DesignModel],

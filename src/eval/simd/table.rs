@@ -5,7 +5,7 @@
 //! enters — braking or traction, kickdown, overload, the efficient-engine flag, the charging
 //! cap's static part — depend on the design only through the total mass `M`, which depends
 //! only on (bank, count). A [`Row`] per step holds them, computed by the same
-//! [`prepare`](super::step::prepare) the vector lanes run (here on `f64` lanes), so a lane
+//! [`prepare`] the vector lanes run (here on `f64` lanes), so a lane
 //! reading a row computes what a lane preparing the step itself would, bit for bit.
 //!
 //! Memory: [`Row::BYTES`] per step (1.0 MB for the 18,040-step `general` day); the driver
