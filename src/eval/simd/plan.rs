@@ -73,11 +73,7 @@ pub fn run(
     let mut wave_bytes = 0usize;
     let mut most_bytes = 0usize;
     for (c, m) in classes.iter_mut().zip(&members) {
-        let tmin: usize = std::env::var("RAPS_TMIN")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(TABLE_MIN_DESIGNS);
-        if !use_tables || m.len() < tmin.max(width) {
+        if !use_tables || m.len() < TABLE_MIN_DESIGNS.max(width) {
             continue;
         }
         let bytes = cases[c.case].steps.len() * Row::BYTES;
