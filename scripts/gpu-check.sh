@@ -9,7 +9,7 @@
 #      of (vehicle, day) pairs (`--gpu-check`);
 #   2. one million designs over `general` (1,054,704: the README's grid), GPU sweep timed
 #      end to end, and the CPU sweep of the same grid for reference;
-#   3. `raps fleet bench` on the GPU, if this build has it;
+#   3. `raps fleet bench` on the GPU: 100 and 1000 vehicles x 20 days x 10,000 designs;
 #   4. the full case study on the GPU.
 # Everything is written to $OUT/gpu-check.txt as well.
 #
@@ -17,7 +17,8 @@
 # target/release/raps; then run this with carry [".gl", "target/release/raps"].
 # It runs on any Vulkan adapter, lavapipe included; GPU_CHECK_QUICK=1 shrinks every size
 # for a trial run on a CPU driver (about 4 minutes on 2 cores).
-# Expected on an H100: about 2 minutes (most of it the CPU reference sides).
+# Expected on an H100: about 4 to 8 minutes (the 1000-vehicle fleet bench is cut at 300 s); run it
+# with timeout_s 600 and nothing else in the call.
 set -uo pipefail
 out="${OUT:-/tmp}/gpu-check.txt"
 mkdir -p "$(dirname "$out")"
@@ -67,15 +68,12 @@ time RAPS_REQUIRE_GPU=1 $raps sweep --backend gpu --cycle general --soc-step "$s
 time timeout 300 $raps sweep --backend cpu --cycle general --soc-step "$soc_step" \
   --battery-budget 6000 --top 3 --chunk 65536
 
-if $raps fleet bench --help >/dev/null 2>&1; then
-  echo "== raps fleet bench (GPU)"
-  if $raps fleet bench --help 2>&1 | grep -q -- '--backend'; then
-    time timeout 300 env RAPS_REQUIRE_GPU=1 $raps fleet bench --backend gpu
-  else
-    time timeout 300 env RAPS_REQUIRE_GPU=1 $raps fleet bench
-  fi
+echo "== raps fleet bench on the GPU: a mid-size fleet for the rate, then 1000 vehicles x 20 days x 10000 designs (target < 5 min)"
+if [[ "${GPU_CHECK_QUICK:-0}" == 1 ]]; then
+  time timeout 300 env RAPS_REQUIRE_GPU=1 $raps fleet bench --backend gpu --vehicles 4 --days 2 --designs 200
 else
-  echo "== raps fleet bench: not in this build"
+  time timeout 120 env RAPS_REQUIRE_GPU=1 $raps fleet bench --backend gpu --vehicles 100 --days 20 --designs 10000
+  time timeout 300 env RAPS_REQUIRE_GPU=1 $raps fleet bench --backend gpu --vehicles 1000 --days 20 --designs 10000
 fi
 
 if [[ "${GPU_CHECK_QUICK:-0}" != 1 ]]; then
