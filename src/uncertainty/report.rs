@@ -185,15 +185,7 @@ fn dist_text(d: &Dist) -> String {
 
 fn design_row(s: &DesignStats, role: &str) -> Vec<String> {
     vec![
-        format!(
-            "{}{}",
-            s.design,
-            if role.is_empty() {
-                String::new()
-            } else {
-                format!(" ({role})")
-            }
-        ),
+        s.design.clone(),
         usd(s.nominal_total_saving_usd),
         usd(s.mean_total_saving_usd),
         usd(s.quantiles_total_saving_usd[1]),
@@ -203,6 +195,7 @@ fn design_row(s: &DesignStats, role: &str) -> Vec<String> {
         share(s.p_payback_within_horizon),
         num(s.quantiles_payback_years[1]),
         share(s.p_feasible),
+        role.to_string(),
     ]
 }
 
@@ -281,12 +274,13 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
             "P(payback ≤ horizon)",
             "median payback [y]",
             "P(feasible)",
+            "followed as",
         ]
         .map(String::from)
         .to_vec(),
         rows,
         numeric: true,
-        text_columns: Vec::new(),
+        text_columns: vec![10],
     }));
     b.push(Block::Paragraph(format!("Total saving = fuel saving − initial cost − plug-in electricity over the horizon. The table lists the followed designs, then the {} best by mean saving (all {} in `designs.csv`). An infeasible design in a scenario never counts as paying back.", 12.min(a.designs.len().saturating_sub(rep.len())), a.designs.len())));
     let series: Vec<(String, Vec<f64>)> = rep
