@@ -384,13 +384,7 @@ pub fn merge(inputs: &[&Path], out: &Path) -> Result<FleetSummary, SweepError> {
     let mut rows = MergeRows {
         check: Check::new(&first.vehicles, &first.bank_names),
     };
-    let (hash, bytes) = match verified::build_merged(&pieces, first.total, &tmp, &mut rows) {
-        Ok(x) => x,
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(e);
-        }
-    };
+    let (hash, bytes) = verified::build_merged(&pieces, first.total, &tmp, &mut rows)?;
     let backends: std::collections::BTreeSet<String> = parts
         .iter()
         .flat_map(|(s, _)| s.parts.iter().map(|p| p.backend.clone()))

@@ -118,13 +118,7 @@ pub fn merge(inputs: &[&Path], out: &Path) -> Result<Merged> {
         first: &first,
         leaders: first.leaders.iter().map(|l| Leaders::new(l.k)).collect(),
     };
-    let (hash, bytes) = match build_merged(&pieces, first.total, &tmp, &mut rows) {
-        Ok(x) => x,
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(e);
-        }
-    };
+    let (hash, bytes) = build_merged(&pieces, first.total, &tmp, &mut rows)?;
     let leaders = rows.leaders;
     let backends: std::collections::BTreeSet<String> = parts
         .iter()

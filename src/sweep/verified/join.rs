@@ -86,8 +86,21 @@ type Out = ::csv::Writer<Hashing<BufWriter<std::fs::File>>>;
 
 /// Writes the merged CSV of `pieces` (sorted by start) to `tmp`, checking every row with
 /// `rows`, that the pieces tile `0..total`, and each piece against its summary; returns the
-/// merged file's hash and size. The caller removes `tmp` on error.
+/// merged file's hash and size. On error `tmp` is removed.
 pub fn build_merged(
+    pieces: &[Piece<'_>],
+    total: u64,
+    tmp: &Path,
+    rows: &mut dyn Rows,
+) -> Result<(String, u64)> {
+    let built = write_merged(pieces, total, tmp, rows);
+    if built.is_err() {
+        let _ = std::fs::remove_file(tmp);
+    }
+    built
+}
+
+fn write_merged(
     pieces: &[Piece<'_>],
     total: u64,
     tmp: &Path,
