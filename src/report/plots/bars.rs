@@ -87,45 +87,7 @@ fn draw_panel<DB: DrawingBackend>(
     value_label: &dyn Fn(f64) -> String,
 ) -> Result<(), PlotError> {
     let n = p.categories.len().max(1);
-    let (w, _) = area.dim_in_pixel();
-    let label_w = p
-        .categories
-        .iter()
-        .map(|c| axes::text_width(c, LABEL_PX))
-        .max()
-        .unwrap_or(20)
-        + 14;
-    let x_axis = Axis::linear(
-        range.0,
-        range.1,
-        tick_target(w.saturating_sub(label_w + 20), 80),
-        false,
-    );
-    let mut y_axis = Axis::bare(0.0, n as f64);
-    y_axis.ticks = (0..p.categories.len())
-        .map(|k| (n - 1 - k) as f64 + 0.5)
-        .collect();
-    y_axis.labels = p.categories.clone();
-    let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, (FONT, DESC_PX + 1))
-        .margin(8)
-        .margin_right(14)
-        .x_label_area_size(X_LABEL_AREA)
-        .y_label_area_size(label_w)
-        .build_cartesian_2d(x_axis.coord(), y_axis.coord())?;
-    let xf = |v: &f64| x_axis.label(*v);
-    let yf = |v: &f64| y_axis.label(*v);
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .x_label_formatter(&xf)
-        .y_label_formatter(&yf)
-        .label_style((FONT, LABEL_PX))
-        .axis_desc_style((FONT, DESC_PX))
-        .disable_y_mesh()
-        .bold_line_style(axes::GRID_BOLD)
-        .light_line_style(axes::GRID_LIGHT)
-        .draw()?;
+    let mut chart = category_chart(area, &p.title, &p.categories, range, x_label)?;
     let groups = p.groups.len().max(1);
     let band = 0.76 / groups as f64;
     for (g, group) in p.groups.iter().enumerate() {
@@ -160,4 +122,56 @@ fn draw_panel<DB: DrawingBackend>(
         BLACK.stroke_width(1),
     )))?;
     Ok(())
+}
+
+/// The frame of a horizontal chart with one row per category (top to bottom; row `k` spans
+/// `n−1−k .. n−k` in y) and a linear x axis over `range`: caption, the categories as y
+/// labels, x ticks and grid, drawn. Shared by [`draw_bar_panels`] and the waterfall.
+pub(super) fn category_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    categories: &[String],
+    range: (f64, f64),
+    x_label: &str,
+) -> Result<ChartContext<'a, DB, Cartesian2d<axes::Tk, axes::Tk>>, PlotError> {
+    let n = categories.len().max(1);
+    let (w, _) = area.dim_in_pixel();
+    let label_w = categories
+        .iter()
+        .map(|c| axes::text_width(c, LABEL_PX))
+        .max()
+        .unwrap_or(20)
+        + 14;
+    let x_axis = Axis::linear(
+        range.0,
+        range.1,
+        tick_target(w.saturating_sub(label_w + 20), 80),
+        false,
+    );
+    let mut y_axis = Axis::bare(0.0, n as f64);
+    y_axis.ticks = (0..categories.len())
+        .map(|k| (n - 1 - k) as f64 + 0.5)
+        .collect();
+    y_axis.labels = categories.to_vec();
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, DESC_PX + 1))
+        .margin(8)
+        .margin_right(14)
+        .x_label_area_size(X_LABEL_AREA)
+        .y_label_area_size(label_w)
+        .build_cartesian_2d(x_axis.coord(), y_axis.coord())?;
+    let xf = |v: &f64| x_axis.label(*v);
+    let yf = |v: &f64| y_axis.label(*v);
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .x_label_formatter(&xf)
+        .y_label_formatter(&yf)
+        .label_style((FONT, LABEL_PX))
+        .axis_desc_style((FONT, DESC_PX))
+        .disable_y_mesh()
+        .bold_line_style(axes::GRID_BOLD)
+        .light_line_style(axes::GRID_LIGHT)
+        .draw()?;
+    Ok(chart)
 }

@@ -10,7 +10,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::PlotError;
-use super::axes::{self, Axis, DESC_PX, FONT, LABEL_PX, TEXT_GREY, X_LABEL_AREA, tick_target};
+use super::axes::{self, FONT, LABEL_PX, TEXT_GREY};
 use super::legend::{self, Entry, Swatch};
 
 /// One row: a bar from `from` to `to` (none when either is not finite: a heading row).
@@ -111,45 +111,8 @@ fn draw_panel<DB: DrawingBackend>(
     labels: &Labels<'_>,
 ) -> Result<(), PlotError> {
     let n = p.rows.len().max(1);
-    let (w, _) = area.dim_in_pixel();
-    let label_w = p
-        .rows
-        .iter()
-        .map(|r| axes::text_width(&r.label, LABEL_PX))
-        .max()
-        .unwrap_or(20)
-        + 14;
-    let x_axis = Axis::linear(
-        range.0,
-        range.1,
-        tick_target(w.saturating_sub(label_w + 20), 80),
-        false,
-    );
-    let mut y_axis = Axis::bare(0.0, n as f64);
-    y_axis.ticks = (0..p.rows.len())
-        .map(|k| (n - 1 - k) as f64 + 0.5)
-        .collect();
-    y_axis.labels = p.rows.iter().map(|r| r.label.clone()).collect();
-    let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, (FONT, DESC_PX + 1))
-        .margin(8)
-        .margin_right(14)
-        .x_label_area_size(X_LABEL_AREA)
-        .y_label_area_size(label_w)
-        .build_cartesian_2d(x_axis.coord(), y_axis.coord())?;
-    let xf = |v: &f64| x_axis.label(*v);
-    let yf = |v: &f64| y_axis.label(*v);
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .x_label_formatter(&xf)
-        .y_label_formatter(&yf)
-        .label_style((FONT, LABEL_PX))
-        .axis_desc_style((FONT, DESC_PX))
-        .disable_y_mesh()
-        .bold_line_style(axes::GRID_BOLD)
-        .light_line_style(axes::GRID_LIGHT)
-        .draw()?;
+    let categories: Vec<String> = p.rows.iter().map(|r| r.label.clone()).collect();
+    let mut chart = super::bars::category_chart(area, &p.title, &categories, range, x_label)?;
     let (bx, by) = area.get_base_pixel();
     let mut previous: Option<(f64, f64)> = None;
     for (k, r) in p.rows.iter().enumerate() {
