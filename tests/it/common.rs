@@ -1,11 +1,15 @@
-//! Helpers shared by the integration tests: the default case on a shipped cycle, and the GPU
-//! evaluator or a skip (written once, so every GPU test follows the same rule).
+//! Helpers shared by the integration tests: the default case on a shipped cycle, the GPU
+//! evaluator or a skip (written once, so every GPU test follows the same rule), and headless
+//! Chromium for the report tests.
 
 use raps::cycle::{self, ServiceLoad};
 use raps::eval::Evaluator;
 use raps::eval::gpu::GpuEvaluator;
 use raps::params::Params;
 use raps::sim::Case;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 
 /// The default van with the default reefer on shipped cycle `name`.
 pub fn case(name: &str) -> Case {
@@ -38,4 +42,65 @@ pub fn gpu(what: &str) -> Option<GpuEvaluator> {
             None
         }
     }
+}
+
+/// Whether a missing Chromium fails the test.
+pub fn chromium_required() -> bool {
+    ["RAPS_REQUIRE_CHROMIUM", "RAPS_REQUIRE_GPU"]
+        .iter()
+        .any(|v| std::env::var(v).is_ok_and(|v| v == "1"))
+}
+
+/// The Chromium binary: `RAPS_CHROMIUM`, else the first of the usual names on the PATH.
+pub fn chromium() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("RAPS_CHROMIUM") {
+        return Some(PathBuf::from(p));
+    }
+    let path = std::env::var_os("PATH")?;
+    ["chromium", "chromium-browser", "google-chrome"]
+        .iter()
+        .flat_map(|name| std::env::split_paths(&path).map(move |d| d.join(name)))
+        .find(|p| p.is_file())
+}
+
+/// Runs headless Chromium on `page` with `args` (no sandbox, network, GPU or first-run
+/// work, a fresh profile), killing it after 90 s; returns its stdout (through a file, which
+/// cannot fill up and stall it as a pipe would).
+pub fn run_chromium(bin: &Path, page: &Path, args: &[&str]) -> String {
+    let profile = tempfile::tempdir().unwrap();
+    let stdout_path = profile.path().join("stdout");
+    let stdout = std::fs::File::create(&stdout_path).unwrap();
+    let mut child = Command::new(bin)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--hide-scrollbars",
+        ])
+        .arg(format!("--user-data-dir={}", profile.path().display()))
+        .args(args)
+        .arg(format!("file://{}", page.display()))
+        .stdout(stdout)
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap_or_else(|e| panic!("starting {}: {e}", bin.display()));
+    let started = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > Duration::from_secs(90) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{} did not finish within 90 s", bin.display());
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success(), "chromium failed: {status:?}");
+    std::fs::read_to_string(&stdout_path).unwrap()
 }

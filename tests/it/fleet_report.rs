@@ -7,6 +7,7 @@
 //! `RAPS_REQUIRE_GPU=1` is set; otherwise it is skipped with a notice. `RAPS_CHROMIUM` names
 //! the binary; `RAPS_SHOT_DIR` keeps the screenshot.
 
+use crate::common::{chromium, chromium_required, run_chromium};
 use crate::fleet_analysis::{URBAN, manifest};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -35,63 +36,6 @@ fn fleet_run(m: &Path, out: &Path, extra: &[&str]) -> Output {
         .stderr(Stdio::piped())
         .output()
         .unwrap()
-}
-
-fn chromium_required() -> bool {
-    ["RAPS_REQUIRE_CHROMIUM", "RAPS_REQUIRE_GPU"]
-        .iter()
-        .any(|v| std::env::var(v).is_ok_and(|v| v == "1"))
-}
-
-fn chromium() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("RAPS_CHROMIUM") {
-        return Some(PathBuf::from(p));
-    }
-    let path = std::env::var_os("PATH")?;
-    ["chromium", "chromium-browser", "google-chrome"]
-        .iter()
-        .flat_map(|name| std::env::split_paths(&path).map(move |d| d.join(name)))
-        .find(|p| p.is_file())
-}
-
-/// Headless Chromium on `page` with `args`, killed after 90 s; its stdout.
-fn run_chromium(bin: &Path, page: &Path, args: &[&str]) -> String {
-    let profile = tempfile::tempdir().unwrap();
-    let stdout_path = profile.path().join("stdout");
-    let stdout = std::fs::File::create(&stdout_path).unwrap();
-    let mut child = Command::new(bin)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--hide-scrollbars",
-        ])
-        .arg(format!("--user-data-dir={}", profile.path().display()))
-        .args(args)
-        .arg(format!("file://{}", page.display()))
-        .stdout(stdout)
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap_or_else(|e| panic!("starting {}: {e}", bin.display()));
-    let started = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if started.elapsed() > Duration::from_secs(90) {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{} did not finish within 90 s", bin.display());
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    assert!(status.success(), "chromium failed: {status:?}");
-    std::fs::read_to_string(&stdout_path).unwrap()
 }
 
 const PROBE: &str = r#"<script>
