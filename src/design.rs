@@ -127,8 +127,9 @@ impl BankBounds {
 }
 
 impl Design {
-    /// Parses `BANK:n:SOC_low:SOC_high`, e.g. `EV12_8DA_A:2:0.70:0.75`. Thresholds may be
-    /// fractions or percent (values above 1 are read as percent).
+    /// Parses `BANK:n:SOC_low:SOC_high`, e.g. `EV12_8DA_A:2:0.70:0.75`. The two thresholds
+    /// are both fractions or both percent (`70:75`); a pair that mixes them is refused. The
+    /// bounds are not checked here ([`BankBounds::check`], [`Design::parse_within`]).
     pub fn parse(spec: &str, cat: &Catalogue) -> Result<Design, InputError> {
         let parts: Vec<&str> = spec.split(':').collect();
         let bad = |what: &str| {
@@ -148,18 +149,37 @@ impl Design {
             .ok()
             .filter(|n| *n >= 1)
             .ok_or_else(|| bad("n must be a whole number ≥ 1"))?;
-        let frac = |s: &str, name: &str| -> Result<f64, InputError> {
-            let v: f64 = s
-                .parse()
-                .map_err(|_| bad(&format!("{name} is not a number")))?;
-            let v = if v > 1.0 { v / 100.0 } else { v };
-            if !(0.0..=1.0).contains(&v) {
-                return Err(bad(&format!("{name} must be in [0, 1]")));
-            }
-            Ok(v)
+        let num = |s: &str, name: &str| -> Result<f64, InputError> {
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(&format!("{name} `{s}` is not a number")))
         };
-        let soc_low = frac(parts[2], "SOC_low")?;
-        let soc_high = frac(parts[3], "SOC_high")?;
+        let (low, high) = (num(parts[2], "SOC_low")?, num(parts[3], "SOC_high")?);
+        // Both thresholds are fractions (0.70) or both percent (70): one unit for the pair,
+        // so that `0.5:1.5` is not read as 50 % and 1.5 %.
+        let (soc_low, soc_high) = match (low > 1.0, high > 1.0) {
+            (false, false) => (low, high),
+            (true, true) => (low / 100.0, high / 100.0),
+            (l, _) => {
+                let (pct, frac) = if l {
+                    (("SOC_low", low), ("SOC_high", high))
+                } else {
+                    (("SOC_high", high), ("SOC_low", low))
+                };
+                return Err(bad(&format!(
+                    "{} {} is above 1, so it reads as a percent, but {} {} is a fraction: give both as fractions (0.70:0.75) or both as percent (70:75)",
+                    pct.0, pct.1, frac.0, frac.1
+                )));
+            }
+        };
+        for (name, v, typed) in [("SOC_low", soc_low, low), ("SOC_high", soc_high, high)] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(bad(&format!(
+                    "{name} {typed} is outside 0–1 (or 0–100 as a percent)"
+                )));
+            }
+        }
         if soc_high < soc_low {
             return Err(bad("SOC_high must not be below SOC_low"));
         }
@@ -170,6 +190,31 @@ impl Design {
             soc_high,
             generator: 0,
         })
+    }
+
+    /// Parses a design the user typed for `flag` and checks it against the bounds of its bank
+    /// for a peak service load. A design outside them (below the bank's SOC floor, without
+    /// the 0.05 gap, fewer banks than n_min) is still a design one may simulate, so it is
+    /// returned with a warning that names the bound (the optimisers never propose it).
+    pub fn parse_within(
+        flag: &str,
+        spec: &str,
+        cat: &Catalogue,
+        peak_service_w: f64,
+    ) -> Result<(Design, Option<String>), InputError> {
+        let d = Design::parse(spec, cat).map_err(|e| match e {
+            InputError::Value { expected, .. } => InputError::value(flag, expected),
+            e => e,
+        })?;
+        let bounds = BankBounds::new(cat, d.bank, peak_service_w, u32::MAX);
+        Ok((
+            d,
+            bounds.check(&d).err().map(|e| {
+                format!(
+                    "{flag} {spec} is {e}; evaluated all the same (the optimisers never propose it)"
+                )
+            }),
+        ))
     }
 
     /// `BANK:n:low:high`.

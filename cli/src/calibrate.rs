@@ -42,7 +42,7 @@ pub fn command_line() -> String {
 pub struct CalibrateArgs {
     /// Observation file: TOML `[[observation]]` tables with label, quantity (fuel_lph, fuel_l,
     /// fuel_l_per_100km, soc, battery_a), one input (idle_s, cycle or log), service or
-    /// service_w, optional design, value and sigma (documented in src/calib/observe.rs).
+    /// service_w, optional design, value and sigma (see docs/calibration.md, "The observation file").
     #[arg(long, value_name = "FILE.toml")]
     pub observations: PathBuf,
     /// A parameter to fit, `PATH=LO..HI` or `PATH=LO..HI@START` (repeatable), e.g.
@@ -229,7 +229,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             },
         )?;
         write_atomic(out, text.as_bytes())?;
-        eprintln!(
+        crate::say!(
             "wrote preset {} (use with --vehicle {})",
             out.display(),
             out.display()
@@ -258,6 +258,9 @@ pub struct FitGeneratorArgs {
     /// Also write the whole vehicle (from --vehicle) with the fitted generator to this file.
     #[arg(long, value_name = "FILE.toml")]
     pub vehicle_out: Option<PathBuf>,
+    /// Print the fit (breakpoints, tables, notices; fit.json) on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
     #[command(flatten)]
     pub model: ModelArgs,
 }
@@ -304,18 +307,22 @@ pub fn fit_generator(a: &FitGeneratorArgs) -> Result<()> {
         raps::report::folder::seal(d, "generator-fit")?;
         Ok(())
     })?;
-    println!(
-        "{:>10} {:>7} {:>12} {:>12} {:>10}",
-        "speed_rpm", "points", "max_current", "(raw) A", "efficiency"
-    );
-    for b in &fit.breakpoints {
+    if a.json {
+        println!("{json}");
+    } else {
         println!(
-            "{:>10.0} {:>7} {:>12.2} {:>12.2} {:>10.4}",
-            b.speed_rpm, b.points, b.max_current_a, b.max_current_raw_a, b.efficiency
+            "{:>10} {:>7} {:>12} {:>12} {:>10}",
+            "speed_rpm", "points", "max_current", "(raw) A", "efficiency"
         );
+        for b in &fit.breakpoints {
+            println!(
+                "{:>10.0} {:>7} {:>12.2} {:>12.2} {:>10.4}",
+                b.speed_rpm, b.points, b.max_current_a, b.max_current_raw_a, b.efficiency
+            );
+        }
     }
     for n in &fit.notices {
-        eprintln!("note: {n}");
+        crate::say!("note: {n}");
     }
     if let Some(p) = &a.vehicle_out {
         let mut v = base.vehicle.clone();
@@ -327,9 +334,9 @@ pub fn fit_generator(a: &FitGeneratorArgs) -> Result<()> {
             toml::to_string(&v)?
         );
         write_atomic(p, text.as_bytes())?;
-        eprintln!("wrote vehicle {}", p.display());
+        crate::say!("wrote vehicle {}", p.display());
     }
-    eprintln!("wrote {}", a.out.display());
+    crate::say!("wrote {}", a.out.display());
     Ok(())
 }
 
@@ -338,6 +345,7 @@ pub struct SynthArgs {
     /// Folder to write bench.csv, log.csv and observations.toml into.
     #[arg(long, default_value = "tests/data/calib")]
     pub out: PathBuf,
+    /// Seed of the synthetic noise (the committed data uses the default).
     #[arg(long, default_value_t = 2026)]
     pub seed: u64,
 }
@@ -346,7 +354,7 @@ pub fn synth(a: &SynthArgs) -> Result<()> {
     for (name, text) in calib::synth::files(a.seed)? {
         let p = a.out.join(name);
         write_atomic(&p, text.as_bytes()).with_context(|| format!("writing {}", p.display()))?;
-        eprintln!("wrote {}", p.display());
+        crate::say!("wrote {}", p.display());
     }
     Ok(())
 }

@@ -9,6 +9,7 @@ pub mod calibrate;
 pub mod fleet;
 mod info;
 pub mod progress;
+pub mod say;
 mod simulate;
 pub mod study;
 pub mod sweep;
@@ -28,6 +29,9 @@ use std::process::ExitCode;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Print only results, warnings and errors: no progress, notes or "wrote …" lines.
+    #[arg(long, short = 'q', global = true)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -81,11 +85,13 @@ pub struct ModelArgs {
     /// Service load: shipped name, `none`, a periodic TOML or a per-second CSV.
     #[arg(long, default_value = "reefer_1100w", value_name = "NAME|FILE")]
     pub service: String,
-    /// Fuel price, $/L (shorthand for --set economics.fuel_price_per_l=…).
-    #[arg(long, value_name = "USD", allow_negative_numbers = true)]
+    /// Fuel price per litre, in the economics' currency (shorthand for --set
+    /// economics.fuel_price_per_l=…).
+    #[arg(long, value_name = "MONEY", allow_negative_numbers = true)]
     pub fuel_price: Option<f64>,
-    /// Electricity price, $/kWh (shorthand for --set economics.electricity_price_per_kwh=…).
-    #[arg(long, value_name = "USD", allow_negative_numbers = true)]
+    /// Electricity price per kWh, in the economics' currency (shorthand for --set
+    /// economics.electricity_price_per_kwh=…).
+    #[arg(long, value_name = "MONEY", allow_negative_numbers = true)]
     pub electricity_price: Option<f64>,
 }
 
@@ -98,33 +104,12 @@ impl ModelArgs {
 
     /// Where the parameters come from: files, `--set` overrides and the price flags.
     pub fn sources(&self) -> ParamSources {
-        let mut flags = Vec::new();
-        for (flag, path, v) in [
-            (
-                "--fuel-price",
-                "economics.fuel_price_per_l",
-                self.fuel_price,
-            ),
-            (
-                "--electricity-price",
-                "economics.electricity_price_per_kwh",
-                self.electricity_price,
-            ),
-        ] {
-            if let Some(value) = v {
-                flags.push(FlagValue {
-                    flag: flag.into(),
-                    path: path.into(),
-                    value,
-                });
-            }
-        }
         ParamSources {
             vehicle: self.vehicle.clone(),
             banks: self.banks.clone(),
             economics: self.economics.clone(),
             set: self.set.clone(),
-            flags,
+            flags: price_flags(self.fuel_price, self.electricity_price),
         }
     }
 
@@ -133,11 +118,43 @@ impl ModelArgs {
     }
 }
 
+/// `--fuel-price` and `--electricity-price` as the parameters they set.
+pub fn price_flags(fuel_price: Option<f64>, electricity_price: Option<f64>) -> Vec<FlagValue> {
+    [
+        ("--fuel-price", "economics.fuel_price_per_l", fuel_price),
+        (
+            "--electricity-price",
+            "economics.electricity_price_per_kwh",
+            electricity_price,
+        ),
+    ]
+    .into_iter()
+    .filter_map(|(flag, path, v)| {
+        v.map(|value| FlagValue {
+            flag: flag.into(),
+            path: path.into(),
+            value,
+        })
+    })
+    .collect()
+}
+
+/// Parses a design typed for `flag` and checks it against its bank's bounds for `case`'s
+/// service load (outside them: a warning naming the bound).
+pub fn design_arg(flag: &str, spec: &str, case: &raps::sim::Case) -> Result<raps::design::Design> {
+    let (d, note) =
+        raps::design::Design::parse_within(flag, spec, &case.params.banks, case.peak_service_w)?;
+    if let Some(n) = note {
+        eprintln!("warning: {n}");
+    }
+    Ok(d)
+}
+
 /// Loads a drive cycle and prints the loader's notices to stderr.
 pub fn load_cycle(name: &str) -> Result<DriveCycle> {
     let c = cycle::load(name)?;
     for n in &c.notices {
-        eprintln!("note: {n}");
+        crate::say!("note: {n}");
     }
     Ok(c)
 }
@@ -173,7 +190,7 @@ impl From<BackendArg> for Backend {
 pub fn eval_options(threads: Option<usize>) -> Result<EvalOptions> {
     let (mut o, notices) = EvalOptions::from_vars(|k| std::env::var(k).ok())?;
     for n in notices {
-        eprintln!("note: {n}");
+        say::note(n);
     }
     o.threads = threads;
     Ok(o)
@@ -182,14 +199,14 @@ pub fn eval_options(threads: Option<usize>) -> Result<EvalOptions> {
 /// Opens the evaluator for `--backend` and prints which one was picked.
 pub fn evaluator(backend: BackendArg, threads: Option<usize>) -> Result<Box<dyn Evaluator>> {
     let s = eval::make(backend.into(), &eval_options(threads)?)?;
-    eprintln!("{}", s.notice);
+    crate::say!("{}", s.notice);
     Ok(s.evaluator)
 }
 
 /// Prints an evaluator's pending notices to stderr.
 pub fn print_notices(e: &mut dyn Evaluator) {
     for n in e.take_notices() {
-        eprintln!("note: {n}");
+        crate::say!("note: {n}");
     }
 }
 
@@ -224,13 +241,21 @@ pub fn run() -> Result<()> {
             if !e.use_stderr() {
                 e.exit(); // --help, --version
             }
-            let _ = e.print();
+            // clap's tip to pass an unknown flag "as a value" after `--` misleads: no raps
+            // command takes free-form values, so the tip is left out.
+            let text = e.render().to_string();
+            let kept: Vec<&str> = text
+                .lines()
+                .filter(|l| !(l.contains("tip: to pass '") && l.contains("as a value, use '--")))
+                .collect();
+            eprintln!("{}", kept.join("\n").replace("\n\n\n", "\n\n").trim_end());
             if let Some(h) = negative_value_hint(&args) {
                 eprintln!("{h}");
             }
             std::process::exit(2);
         }
     };
+    say::set_quiet(cli.quiet);
     match cli.command {
         Command::Study(a) => study::run(&a),
         Command::Simulate(a) => simulate::run(&a),

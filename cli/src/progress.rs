@@ -43,15 +43,24 @@ impl Drop for Bar {
 
 fn style(unit: &str) -> ProgressStyle {
     ProgressStyle::with_template(&format!(
-        "{{elapsed_precise}} [{{bar:40}}] {{human_pos}}/{{human_len}} {unit} ({{per_sec}}, eta {{eta}})"
+        "{{elapsed_precise}} [{{bar:40}}] {{human_pos}}/{{human_len}} {unit} ({{rate}}, eta {{eta}})"
     ))
     .unwrap_or_else(|_| ProgressStyle::default_bar())
+    .with_key("rate", {
+        let unit = unit.to_string();
+        move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+            let _ = w.write_str(&crate::say::rate(s.per_sec(), &unit));
+        }
+    })
     .progress_chars("=> ")
 }
 
 impl Progress for Bar {
     fn stage(&mut self, name: &str, total: Option<u64>) {
         self.finish();
+        if crate::say::quiet() {
+            return;
+        }
         eprintln!("{name}");
         if let Some(t) = total {
             let b = ProgressBar::new(t);
@@ -67,6 +76,9 @@ impl Progress for Bar {
     }
 
     fn note(&mut self, line: &str) {
+        if crate::say::quiet() {
+            return;
+        }
         match &self.bar {
             Some(b) => b.println(line),
             None => eprintln!("{line}"),

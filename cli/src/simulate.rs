@@ -4,7 +4,6 @@
 use super::{ModelArgs, load_cycle, write_atomic};
 use anyhow::Result;
 use clap::Args;
-use raps::design::Design;
 use raps::sim::ledger::IDENTITIES;
 use raps::sim::{self, Case, Evaluation, Ledger, trace};
 use serde_json::json;
@@ -36,7 +35,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     let design = a
         .design
         .as_deref()
-        .map(|s| Design::parse(s, &case.params.banks))
+        .map(|s| super::design_arg("--design", s, &case))
         .transpose()?;
     let eval = design.map(|d| sim::evaluate(&case, &d));
     let ledger =
@@ -55,7 +54,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         let mut buf = Vec::new();
         trace::write_csv(&mut buf, &rows)?;
         write_atomic(path, &buf)?;
-        eprintln!("wrote {} steps to {}", rows.len(), path.display());
+        crate::say!("wrote {} steps to {}", rows.len(), path.display());
     }
 
     if a.json {

@@ -26,6 +26,10 @@ pub struct StudyArgs {
     /// `--out reports/case-study`.
     #[arg(long, default_value = "out/case-study", value_name = "DIR")]
     pub out: PathBuf,
+    /// Also print the study (verdict, optima per cycle and bank, the runs of GA and SA) as
+    /// JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
     /// Drive cycles (repeatable; default industry_partner and general).
     #[arg(long = "cycle", id = "cycle", value_name = "NAME|FILE")]
     pub cycles: Vec<String>,
@@ -142,7 +146,7 @@ fn preflight(a: &StudyArgs) -> Result<(Params, ServiceLoad, StudyConfig, OutputL
     // What a killed run left (a half-built folder, a swap cut short) is tidied, and the
     // output checked again under the lock.
     for note in raps::fsio::clean_stale(&a.out)? {
-        eprintln!("note: {note}");
+        crate::say!("note: {note}");
     }
     raps::report::case_study::check_out(&a.out)?;
     Ok((params, service, cfg, lock))
@@ -157,8 +161,29 @@ pub fn run(a: &StudyArgs) -> Result<()> {
     print_notices(evaluator.as_mut());
     let generated = generated_line(&s, a.backend.into());
     raps::report::case_study::write(&s, &service, &generated, &a.out)?;
-    eprintln!("{generated}");
-    println!("wrote {}/report.md and report.html", a.out.display());
+    crate::say!("{generated}");
+    crate::say!("wrote {}/report.md and report.html", a.out.display());
+    if a.json {
+        let verdict = match raps::report::verdict::verdict(&s) {
+            raps::report::doc::Block::Callout(t) => t.replace("**", ""),
+            _ => String::new(),
+        };
+        let mut study = serde_json::to_value(&s)?;
+        // The per-second speed and service-load traces are the inputs, drawn in the report's
+        // figures; the summary leaves them out.
+        if let Some(cycles) = study["cycles"].as_array_mut() {
+            for c in cycles.iter_mut().filter_map(|c| c.as_object_mut()) {
+                c.remove("speed_kmh");
+                c.remove("load_w");
+            }
+        }
+        let doc = serde_json::json!({
+            "verdict": verdict,
+            "report": a.out.display().to_string(),
+            "study": study,
+        });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    }
     Ok(())
 }
 

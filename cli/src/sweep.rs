@@ -61,6 +61,9 @@ pub struct SweepArgs {
     /// How many best designs to print per cycle (≥ 1).
     #[arg(long, default_value_t = 10)]
     pub top: usize,
+    /// Print the leaders (and, with --out, the files written) as JSON on stdout instead of tables.
+    #[arg(long)]
+    pub json: bool,
     /// Designs per evaluator call (≥ 1).
     #[arg(long, default_value_t = 16384)]
     pub chunk: usize,
@@ -85,6 +88,9 @@ pub struct MergeArgs {
     /// How many best designs to print per cycle (≥ 1).
     #[arg(long, default_value_t = 10)]
     pub top: usize,
+    /// Print the merged leaders as JSON on stdout instead of tables.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// What the flags ask for.
@@ -166,12 +172,12 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         }
         None => None,
     };
-    eprintln!(
-        "grid: {} designs ({} banks, SOC step {}) × {} cycle(s); shard {}/{}: designs {}..{}",
+    crate::say!(
+        "grid: {} designs ({}, SOC step {}) × {}; shard {}/{}: designs {}..{}",
         grid.total,
-        grid.blocks.len(),
+        crate::say::count(grid.blocks.len(), "bank"),
         grid.spec.soc_step,
-        cases.len(),
+        crate::say::count(cases.len(), "cycle"),
         shard.k,
         shard.n,
         range.start,
@@ -199,7 +205,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             dropped_bytes,
         } = opened
         {
-            eprintln!(
+            crate::say!(
                 "resuming {} at design {from} of {}..{}{}",
                 out.display(),
                 range.start,
@@ -236,7 +242,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         .map_err(kept)?;
         bar.finish();
         let summary = sink.finish(started.elapsed().as_secs_f64()).map_err(kept)?;
-        eprintln!(
+        crate::say!(
             "wrote {} and {}",
             out.display(),
             raps::sweep::verified::summary_path(out).display()
@@ -262,13 +268,16 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     let secs = started.elapsed().as_secs_f64().max(1e-9);
     let steps: usize = cases.iter().map(|c| c.len()).sum();
     let n = range.end - range.start;
-    eprintln!(
-        "{n} designs × {} cycle(s) in {secs:.2} s: {:.0} designs/s, {:.3e} design-steps/s ({})",
-        cases.len(),
-        n as f64 / secs,
-        n as f64 * steps as f64 / secs,
+    crate::say!(
+        "{n} designs × {} in {secs:.2} s: {}, {} ({})",
+        crate::say::count(cases.len(), "cycle"),
+        crate::say::rate(n as f64 / secs, "designs"),
+        crate::say::rate(n as f64 * steps as f64 / secs, "design-steps"),
         evaluator.describe()
     );
+    if a.json {
+        return print_json(n, &infos, &leaders, &bank_names, a.top, a.out.as_deref());
+    }
     for (c, l) in infos.iter().zip(&leaders) {
         print_leaders(
             &c.name,
@@ -278,6 +287,36 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             a.top,
         );
     }
+    Ok(())
+}
+
+/// The leaders of every cycle as one JSON document on stdout (`--json`): the sweep's own
+/// records (`CycleInfo`, `Leaders`, as in its summary file), each ranked design labelled.
+fn print_json(
+    designs: u64,
+    cycles: &[raps::sweep::record::CycleInfo],
+    leaders: &[Leaders],
+    bank_names: &[String],
+    top: usize,
+    out: Option<&std::path::Path>,
+) -> Result<()> {
+    let label = |r: &Ranked| {
+        let mut v = serde_json::to_value(r).unwrap_or_default();
+        v["bank_name"] = serde_json::json!(bank_names.get(r.design.bank));
+        v
+    };
+    let doc = serde_json::json!({
+        "designs": designs,
+        "bank_names": bank_names,
+        "cycles": cycles.iter().zip(leaders).map(|(c, l)| serde_json::json!({
+            "cycle": c,
+            "top": l.top.iter().take(top).map(label).collect::<Vec<_>>(),
+            "best_per_bank": l.per_bank.iter().map(|(_, r)| label(r)).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "csv": out.map(|p| p.display().to_string()),
+        "summary": out.map(|p| raps::sweep::verified::summary_path(p).display().to_string()),
+    });
+    println!("{}", serde_json::to_string_pretty(&doc)?);
     Ok(())
 }
 
@@ -345,15 +384,25 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
     // Nothing is printed until every shard has been read and checked.
     let m = sweep::merge::merge(&inputs, &a.out)?;
     for n in &m.notices {
-        eprintln!("note: {n}");
+        crate::say!("note: {n}");
     }
     let s = m.summary;
-    eprintln!(
+    crate::say!(
         "merged {} shards ({} designs) into {}",
         inputs.len(),
         s.total,
         a.out.display()
     );
+    if a.json {
+        return print_json(
+            s.total,
+            &s.cycles,
+            &s.leaders,
+            &s.bank_names,
+            a.top,
+            Some(&a.out),
+        );
+    }
     for (c, l) in s.cycles.iter().zip(&s.leaders) {
         print_leaders(
             &c.name,

@@ -15,7 +15,7 @@ use std::path::PathBuf;
 pub struct UncertaintyArgs {
     /// Parameter-distribution file: TOML `[[parameter]]` tables with path (any --set path, or
     /// banks.price_scale), optional label, dist (uniform: low, high; normal: mean, sd, optional
-    /// low/high truncation; triangular: low, mode, high); see src/uncertainty/dist.rs.
+    /// low/high truncation; triangular: low, mode, high); see docs/calibration.md, "Distribution file".
     #[arg(long, value_name = "FILE.toml")]
     pub distributions: PathBuf,
     /// Drive cycle (day).
@@ -24,6 +24,7 @@ pub struct UncertaintyArgs {
     /// Scenarios to draw.
     #[arg(long, default_value_t = 1000)]
     pub scenarios: usize,
+    /// Seed of the scenario draws (and of --random-designs): the same seed, the same scenarios.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// A design to analyse, `BANK:n:LOW:HIGH` (repeatable). Without designs: the grid's
@@ -42,7 +43,9 @@ pub struct UncertaintyArgs {
     /// Largest bank count of the grid (default: what --battery-budget buys).
     #[arg(long)]
     pub banks_max: Option<u32>,
-    #[arg(long, default_value_t = 5000.0)]
+    /// Battery budget (tax included, in the economics' currency) that sets each bank's largest
+    /// count on the grid, unless --banks-max is given.
+    #[arg(long, default_value_t = 5000.0, value_name = "MONEY")]
     pub battery_budget: f64,
     /// The parameter behind the idle-fuel break-even.
     #[arg(
@@ -58,13 +61,15 @@ pub struct UncertaintyArgs {
     #[arg(long, default_value_t = 48)]
     pub chunk_cases: usize,
     /// Report folder (report.md, report.html, analysis.json, designs.csv, scenarios.csv, figures/).
-    #[arg(long, default_value = "reports/uncertainty", value_name = "DIR")]
+    #[arg(long, default_value = "out/uncertainty", value_name = "DIR")]
     pub out: PathBuf,
     /// Print the JSON instead of the summary.
     #[arg(long)]
     pub json: bool,
+    /// Which evaluator runs the scenarios: auto (a hardware GPU, else the CPU), gpu or cpu.
     #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
     pub backend: BackendArg,
+    /// CPU threads (default: every core).
     #[arg(long)]
     pub threads: Option<usize>,
     #[command(flatten)]
@@ -100,8 +105,10 @@ pub fn run(a: &UncertaintyArgs) -> Result<()> {
             seed: a.seed,
         }
     } else if let Some(s) = a.grid_step {
+        raps::sweep::check_soc_step("--grid-step", s)?;
         DesignChoice::Grid(grid(s))
     } else {
+        raps::sweep::check_soc_step("--optima-step", a.optima_step)?;
         DesignChoice::PerBankOptima(grid(a.optima_step))
     };
     let idle_bracket = a
@@ -192,6 +199,6 @@ pub fn run(a: &UncertaintyArgs) -> Result<()> {
             an.evaluator_calls
         );
     }
-    eprintln!("wrote {}", a.out.display());
+    crate::say!("wrote {}", a.out.display());
     Ok(())
 }

@@ -188,6 +188,9 @@ pub fn calibrate(
             solved.termination
         ));
     }
+    if let Some(w) = chi2_warning(unc.chi2, unc.dof) {
+        warnings.push(w);
+    }
     let mut observations = Vec::new();
     let mut at = 0;
     for o in &obs.observations {
@@ -247,4 +250,68 @@ pub fn calibrate(
         backend,
         config: *cfg,
     })
+}
+
+/// χ²'s 99.9 % point for `dof` degrees of freedom (Wilson–Hilferty: χ²/k is close to a cube of
+/// a normal variable): 3 % above the exact quantile at k = 1, under 1 % from k = 10, so it
+/// errs towards fewer warnings.
+pub fn chi2_q999(dof: i64) -> f64 {
+    let k = dof.max(1) as f64;
+    let z = 3.090_232; // the standard normal's 99.9 % point
+    let c = 2.0 / (9.0 * k);
+    k * (1.0 - c + z * c.sqrt()).powi(3)
+}
+
+/// A warning when χ² is beyond what `dof` degrees of freedom allow at 99.9 %: the observations
+/// contradict each other, or their σ are too small for what the model can reach.
+pub fn chi2_warning(chi2: f64, dof: i64) -> Option<String> {
+    if dof <= 0 || !chi2.is_finite() {
+        return None;
+    }
+    let q = chi2_q999(dof);
+    (chi2 > q).then(|| {
+        format!(
+            "χ² = {} on {dof} degree{} of freedom (χ²/dof = {}) is beyond the 99.9 % point {}: the observations contradict each other or their σ are too small; the residuals below say which, and the standard errors are scaled by √(χ²/dof)",
+            sig3(chi2),
+            if dof == 1 { "" } else { "s" },
+            sig3(chi2 / dof as f64),
+            sig3(q)
+        )
+    })
+}
+
+/// Three significant figures, without exponent for ordinary sizes.
+fn sig3(v: f64) -> String {
+    if v != 0.0 && (v.abs() >= 1e6 || v.abs() < 1e-3) {
+        return format!("{v:.2e}");
+    }
+    let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.digits$}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chi2_quantile_matches_tables() {
+        // χ²_{0.999}: 10.828 (k = 1), 29.588 (k = 10), 149.449 (k = 100).
+        for (k, q) in [(1, 10.828), (10, 29.588), (100, 149.449)] {
+            let got = chi2_q999(k);
+            assert!(
+                (0.0..0.035).contains(&(got / q - 1.0)),
+                "k = {k}: {got} against {q}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_contradicting_fit_is_warned_and_a_good_one_not() {
+        let w = chi2_warning(20_000.0, 1).expect("a warning");
+        assert!(w.contains("χ² = 20000 on 1 degree of freedom"), "{w}");
+        assert!(w.contains("contradict"), "{w}");
+        assert_eq!(chi2_warning(1.2, 1), None);
+        assert_eq!(chi2_warning(25.0, 10), None);
+        assert_eq!(chi2_warning(1e9, 0), None, "no dof: the dof warning speaks");
+    }
 }

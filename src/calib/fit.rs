@@ -315,10 +315,34 @@ fn solve_from(
         start_pred: Vec::new(),
         pred: preds[0].clone(),
         jacobian,
-        termination: format!("{:?}", report.termination),
+        termination: termination_words(&report.termination),
         successful: report.termination.was_successful(),
         trial_points: report.number_of_evaluations,
     })
+}
+
+/// Why the least-squares search stopped, in words (for the report and the terminal).
+pub fn termination_words(t: &levenberg_marquardt::TerminationReason) -> String {
+    use levenberg_marquardt::TerminationReason as T;
+    match t {
+        T::User(w) => format!("stopped: the model could not be evaluated ({w})"),
+        T::Numerical(w) => format!("stopped: a non-finite number appeared ({w})"),
+        T::ResidualsZero => "converged: the observations are matched exactly".into(),
+        T::Orthogonal => "converged: no direction reduces the residuals (gradient test)".into(),
+        T::Converged { ftol, xtol } => match (ftol, xtol) {
+            (true, true) => "converged: the residuals and the parameters stopped changing",
+            (true, false) => "converged: the residuals stopped changing",
+            _ => "converged: the parameters stopped changing",
+        }
+        .into(),
+        T::NoImprovementPossible(w) => {
+            format!("stopped: no further improvement is possible at machine precision ({w})")
+        }
+        T::LostPatience => "stopped: the evaluation limit was reached before converging".into(),
+        T::NoParameters => "stopped: there is no parameter to fit".into(),
+        T::NoResiduals => "stopped: there is no observation to fit".into(),
+        T::WrongDimensions(w) => format!("stopped: internal shape mismatch ({w})"),
+    }
 }
 
 /// Rounds to `sig` significant figures (through the decimal text, so it reads back exactly).

@@ -136,6 +136,22 @@ pub fn parse_bench(file: &str, text: &str) -> Result<Vec<BenchPoint>, InputError
             line,
         });
     }
+    for (i, p) in out.iter().enumerate() {
+        if let Some(q) = out[..i].iter().find(|q| {
+            q.speed_rpm == p.speed_rpm
+                && q.current_a == p.current_a
+                && q.voltage_v == p.voltage_v
+                && q.shaft_w == p.shaft_w
+        }) {
+            return Err(InputError::file(
+                file,
+                format!(
+                    "line {} repeats the bench point of line {} ({} rpm, {} A, {} V): give each measurement once",
+                    p.line, q.line, p.speed_rpm, p.current_a, p.voltage_v
+                ),
+            ));
+        }
+    }
     if out.len() < 2 {
         return Err(InputError::file(
             file,
@@ -265,6 +281,12 @@ pub fn fit_generator(
             g
         }
     };
+    if groups.len() < 2 {
+        return Err(CalibError::Problem(format!(
+            "the bench points lie at one speed ({:.0} rpm): a table over speed needs points at two or more speeds (they would be stretched over all speeds)",
+            pts[0].speed_rpm
+        )));
+    }
     let mut bps = Vec::new();
     let envelope = |g: &[BenchPoint]| {
         let mut c: Vec<f64> = g.iter().map(|p| p.current_a).collect();
@@ -370,6 +392,12 @@ pub fn fit_generator(
         speed.push(b.speed_rpm);
         imax.push(b.max_current_a);
         eff.push(b.efficiency);
+    }
+    if imax.iter().all(|&i| i <= 0.0) {
+        return Err(CalibError::Problem(format!(
+            "the fitted generator produces no current at any speed: the largest bench current, {:.2} A, is below the {zero_below:.1} A counted as output; check the current_a column",
+            points.iter().map(|p| p.current_a).fold(0.0, f64::max)
+        )));
     }
     if speed.len() > 16 {
         return Err(CalibError::Problem(format!(

@@ -175,14 +175,19 @@ impl CpuEvaluator {
     }
 }
 
+/// "1 thread", "2 threads".
+pub fn threads_words(n: usize) -> String {
+    format!("{n} thread{}", if n == 1 { "" } else { "s" })
+}
+
 impl Evaluator for CpuEvaluator {
     fn describe(&self) -> String {
         match self.path {
-            CpuPath::Scalar => format!("CPU scalar, float64, {} threads", self.threads()),
+            CpuPath::Scalar => format!("CPU scalar, float64, {}", threads_words(self.threads())),
             p => format!(
-                "CPU {p} ×{} lanes, float64, {} threads",
+                "CPU {p} ×{} lanes, float64, {}",
                 p.lanes(),
-                self.threads()
+                threads_words(self.threads())
             ),
         }
     }

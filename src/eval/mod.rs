@@ -214,8 +214,12 @@ pub fn check_designs(case: &Case, designs: &[Design]) -> Result<(), EvalError> {
 /// An evaluator picked by [`make`], with a line saying which and why.
 pub struct Selected {
     pub evaluator: Box<dyn Evaluator>,
-    /// e.g. `backend: cpu (CPU, float64, 2 threads) — no GPU adapter found`.
+    /// e.g. `backend: cpu (CPU avx2 ×4 lanes, float64, 2 threads)`, with the reason when
+    /// `Auto` fell back from a GPU that was there but failed.
     pub notice: String,
+    /// Why `Auto` did not take a GPU (also when there is simply none, or only a software
+    /// adapter, which the notice leaves out as the expected case).
+    pub fallback: Option<String>,
 }
 
 /// Makes the evaluator for `backend` with `options`. `Auto` takes a hardware GPU when
@@ -224,25 +228,32 @@ pub struct Selected {
 /// than them) unless the options require a GPU or name an adapter; when they require one,
 /// "no adapter" is an error for `Auto` too.
 pub fn make(backend: Backend, options: &EvalOptions) -> Result<Selected, EvalError> {
-    let picked = |e: Box<dyn Evaluator>, why: &str| {
-        let notice = format!("backend: {} ({}){why}", e.kind(), e.describe());
+    let picked = |e: Box<dyn Evaluator>, why: Option<&EvalError>| {
+        // No adapter (or only a software one) is the normal case on a machine without a
+        // GPU: said in `fallback`, not in the notice printed on every run.
+        let shown = why
+            .filter(|w| !matches!(w, EvalError::NoAdapter(_)))
+            .map(|w| format!(" — {w}"))
+            .unwrap_or_default();
+        let notice = format!("backend: {} ({}){shown}", e.kind(), e.describe());
         Selected {
             evaluator: e,
             notice,
+            fallback: why.map(|w| w.to_string()),
         }
     };
     let cpu = || Box::new(cpu::CpuEvaluator::from_options(options));
     match backend {
-        Backend::Cpu => Ok(picked(cpu(), "")),
+        Backend::Cpu => Ok(picked(cpu(), None)),
         Backend::Gpu => Ok(picked(
             Box::new(gpu::GpuEvaluator::open(options, true)?),
-            "",
+            None,
         )),
         Backend::Auto => {
             match gpu::GpuEvaluator::open(options, options.gpu.software_ok_for_auto()) {
-                Ok(g) => Ok(picked(Box::new(g), "")),
+                Ok(g) => Ok(picked(Box::new(g), None)),
                 Err(e) if options.gpu.require => Err(e),
-                Err(e) => Ok(picked(cpu(), &format!(" — {e}"))),
+                Err(e) => Ok(picked(cpu(), Some(&e))),
             }
         }
     }

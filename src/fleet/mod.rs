@@ -5,6 +5,7 @@
 //!   `fleets/README.md`;
 //!   [`sources`] resolves each vehicle's `[[vehicle.days]]`, [`economics`] its `[economics]`;
 //! - [`days`]: the streaming iterator over (vehicle, day) that loads logs on demand;
+//! - [`overrides`]: `--set` and price flags applied to every vehicle and the economics;
 //! - [`generators`]: the generator catalogue (belt alternators, PTO generators);
 //! - [`synth`]: synthetic delivery days from EPA segments; [`synth_write`]: `raps fleet
 //!   synth`'s deterministic, atomic writer of a synthetic fleet (manifest + CSV/GPX logs).
@@ -29,6 +30,7 @@ pub mod economics;
 pub mod engine;
 pub mod generators;
 pub mod manifest;
+pub mod overrides;
 pub mod sources;
 pub mod survey;
 pub mod sweep;

@@ -38,7 +38,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 /// Settings of the simulated annealing.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SaConfig {
     /// Chains annealed side by side (the batch size). Default 256.
     pub chains: usize,

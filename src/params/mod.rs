@@ -198,12 +198,53 @@ impl Params {
             "economics".into(),
             source::read::<Economics>(&sources[2], "economics")?,
         );
-        let mut l = Loading {
+        Loading {
             root: toml::Value::Table(root),
             sources,
             origins: Vec::new(),
-        };
-        for s in &src.set {
+        }
+        .finish(&src.set, &src.flags)
+    }
+
+    /// These parameters with `set` overrides and `flags` applied and validated, as
+    /// [`Params::load`] applies them to files (`label` names these parameters in an error
+    /// that is not blamed on an override, e.g. `fleet vehicle van_03`).
+    pub fn overridden(
+        &self,
+        label: &str,
+        set: &[String],
+        flags: &[FlagValue],
+    ) -> Result<Params, InputError> {
+        let bad = |e: String| InputError::file(label, e);
+        let mut root = toml::Table::new();
+        let mut sources = Vec::new();
+        for (name, value) in [
+            ("vehicle", toml::Value::try_from(&self.vehicle)),
+            ("banks", toml::Value::try_from(&self.banks)),
+            ("economics", toml::Value::try_from(&self.economics)),
+        ] {
+            let value = value.map_err(|e| bad(e.to_string()))?;
+            sources.push(source::Source {
+                label: format!("{label} ({name})"),
+                text: toml::to_string(&value).map_err(|e| bad(e.to_string()))?,
+                json: false,
+            });
+            root.insert(name.into(), value);
+        }
+        Loading {
+            root: toml::Value::Table(root),
+            sources: sources.try_into().expect("three parts"),
+            origins: Vec::new(),
+        }
+        .finish(set, flags)
+    }
+}
+
+impl Loading {
+    /// Applies the overrides, then converts and validates the three parts.
+    fn finish(mut self, set: &[String], flags: &[FlagValue]) -> Result<Params, InputError> {
+        let l = &mut self;
+        for s in set {
             let (path, indexed) = source::apply_set(&mut l.root, s)?;
             let label = format!("--set {path}");
             l.check_types(&path, &label)?;
@@ -212,7 +253,7 @@ impl Params {
             }
             l.origins.push((path, label));
         }
-        for f in &src.flags {
+        for f in flags {
             source::set_number(&mut l.root, &f.path, f.value);
             l.origins.push((f.path.clone(), f.flag.clone()));
         }

@@ -245,8 +245,8 @@ pub fn write(
     let params = serde_json::json!({
         "raps_version": env!("CARGO_PKG_VERSION"),
         "study": s.config,
-        "ga": format!("{:?}", s.config.ga),
-        "sa": format!("{:?}", s.config.sa),
+        "ga": s.config.ga,
+        "sa": s.config.sa,
         "params": s.params,
         "service_load": { "name": service.name, "source": service.source, "peak_w": service.max_power_w() },
         "cycles": s.cycles.iter().map(|c| serde_json::json!({

@@ -112,6 +112,19 @@ impl Block {
     }
 }
 
+/// The range of a grid's SOC step, checked for the flag that gave it (`--soc-step`, or a
+/// command's own name for it).
+pub fn check_soc_step(flag: &str, step: f64) -> Result<(), InputError> {
+    if step.is_finite() && (1e-4..=0.5).contains(&step) {
+        Ok(())
+    } else {
+        Err(InputError::value(
+            flag,
+            format!("expected a step in [0.0001, 0.5], found {step}"),
+        ))
+    }
+}
+
 /// The enumerable grid.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Grid {
@@ -124,12 +137,7 @@ impl Grid {
     /// Builds the grid; each bank's SOC_low starts at max(spec.soc_low_min, its floor).
     pub fn new(spec: GridSpec, cat: &Catalogue) -> Result<Grid, InputError> {
         let step = spec.soc_step;
-        if !(step.is_finite() && (1e-4..=0.5).contains(&step)) {
-            return Err(InputError::value(
-                "--soc-step",
-                format!("expected a step in [0.0001, 0.5], found {step}"),
-            ));
-        }
+        check_soc_step("--soc-step", step)?;
         for (flag, v) in [
             ("--soc-low-min", spec.soc_low_min),
             ("--soc-low-max", spec.soc_low_max),

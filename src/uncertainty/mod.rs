@@ -216,6 +216,23 @@ fn resolve_designs(
     })
 }
 
+/// Outcomes (scenario × design cells) an analysis may hold in memory: each keeps a saving, a
+/// payback and a feasibility flag (17 bytes), so 5·10⁷ cells are about 850 MB.
+pub const MAX_OUTCOMES: u64 = 50_000_000;
+
+/// Refuses, before any work, a scenario × design product that would not fit in memory.
+pub fn check_size(scenarios: usize, designs: usize) -> Result<(), UncertaintyError> {
+    let cells = scenarios as u64 * designs as u64;
+    if cells > MAX_OUTCOMES {
+        return Err(UncertaintyError::Problem(format!(
+            "{scenarios} scenarios × {designs} designs = {cells} outcomes ({:.1} GB) is more than the {MAX_OUTCOMES} ({:.2} GB) an analysis holds in memory: give fewer --scenarios or fewer designs (a coarser --grid-step, or the per-bank optima)",
+            cells as f64 * 17e-9,
+            MAX_OUTCOMES as f64 * 17e-9
+        )));
+    }
+    Ok(())
+}
+
 /// Runs the Monte Carlo, the sensitivities and the break-even values.
 pub fn analyse(
     req: &Request,
@@ -244,6 +261,7 @@ pub fn analyse(
             "no designs to analyse (no feasible design on the grid?)".into(),
         ));
     }
+    check_size(req.mc.scenarios, designs.len())?;
     let nominal = Nominal::new(case, &designs, evaluator)?;
     let values = mc::draw(&req.dists, req.mc.scenarios, req.mc.seed);
     let t_mc = Instant::now();

@@ -85,8 +85,12 @@ fn monotone_cleaning_and_given_breakpoints() {
         (5000.0, 120.0),
     ] {
         for k in 1..=5 {
+            // Each point once: the no-output speed's points differ in their drag.
             let i = imax * k as f64 / 5.0;
-            s += &format!("{rpm},{i},14,{}\n", (14.0 * i / 0.6).max(50.0));
+            s += &format!(
+                "{rpm},{i},14,{}\n",
+                (14.0 * i / 0.6).max(40.0 + 2.0 * k as f64)
+            );
         }
     }
     let pts = generator::parse_bench("b.csv", &s).unwrap();
@@ -110,4 +114,33 @@ fn monotone_cleaning_and_given_breakpoints() {
     };
     let fit = generator::fit_generator(&pts, &base, &cfg).unwrap();
     assert_eq!(fit.breakpoints.len(), 3);
+}
+
+#[test]
+fn degenerate_bench_data_is_refused_with_the_reason() {
+    let base = Params::defaults().vehicle.generator;
+    let header = "speed_rpm,current_a,voltage_v,torque_nm\n";
+    // One bench point given twice: refused, naming both lines.
+    let twice = format!("{header}3000,80,14,5\n3000,80,14,5\n");
+    let e = generator::parse_bench("b.csv", &twice)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("b.csv") && e.contains("line 3 repeats the bench point of line 2"),
+        "{e}"
+    );
+    // Distinct points at one speed: no table over speed can come from them.
+    let one_speed = format!("{header}3000,40,14,5\n3000,80,14,5\n3000,60,14,5\n");
+    let pts = generator::parse_bench("b.csv", &one_speed).unwrap();
+    let e = generator::fit_generator(&pts, &base, &GenFitConfig::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("one speed (3000 rpm)"), "{e}");
+    // Points with no output anywhere: the fit would never generate; said, not written.
+    let none = format!("{header}1000,0,14,5\n3000,0.5,14,5\n5000,1,14,5\n");
+    let pts = generator::parse_bench("b.csv", &none).unwrap();
+    let e = generator::fit_generator(&pts, &base, &GenFitConfig::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("produces no current at any speed"), "{e}");
 }

@@ -136,7 +136,7 @@ fn fleet_report_is_complete_and_renders_in_chromium() {
     for (flag, value) in [
         ("--feasible-share", "0"),
         ("--feasible-share", "1.5"),
-        ("--options", "0"),
+        ("--plan-options", "0"),
         ("--budget", "-1"),
         ("--days-per-call", "0"),
         ("--soc-step", "nan"),

@@ -473,7 +473,7 @@ fn banks_file_and_bank_name_do_not_clash() {
         &[],
     );
     assert_eq!(code, Some(0), "{err}");
-    assert!(err.contains("(1 banks"), "{err}");
+    assert!(err.contains("(1 bank,"), "{err}");
     let out = dir.path().join("study");
     let (code, err) = raps(
         &[

@@ -91,6 +91,9 @@ pub struct CheckArgs {
     /// Write every log file's cleaning report to this JSON file.
     #[arg(long, value_name = "FILE.json")]
     pub reports: Option<PathBuf>,
+    /// Print the per-vehicle summary (and any source that failed) as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -130,7 +133,7 @@ fn synth(a: &SynthArgs) -> Result<()> {
         },
     };
     let s = synth_write::write(&a.out, &o)?;
-    eprintln!(
+    crate::say!(
         "wrote {} files ({} days, {:.0} km) to {}; manifest {}",
         s.files,
         s.days,
@@ -172,7 +175,7 @@ fn check(a: &CheckArgs) -> Result<()> {
         bail!("--stats and --reports name the same file");
     }
     let (route_days, files) = fleet.planned();
-    eprintln!(
+    crate::say!(
         "{}: {} vehicle entries ({:.0} vehicles), {route_days} route/synth days, {files} log files",
         fleet.file,
         fleet.vehicles.len(),
@@ -197,7 +200,7 @@ fn check(a: &CheckArgs) -> Result<()> {
             && !reports.contains_key(&r.file)
         {
             for line in r.summary().iter().skip(1) {
-                eprintln!("note: {line}");
+                crate::say!("note: {line}");
             }
             reports.insert(r.file.clone(), serde_json::to_value(r.as_ref())?);
         }
@@ -217,11 +220,69 @@ fn check(a: &CheckArgs) -> Result<()> {
             all_stats.push(s);
         }
     }
+    if a.json {
+        let rows: Vec<serde_json::Value> = fleet
+            .vehicles
+            .iter()
+            .zip(&per_vehicle)
+            .map(|(v, t)| {
+                let n = t.days.max(1) as f64;
+                serde_json::json!({
+                    "id": v.id,
+                    "vehicle": v.vehicle_source,
+                    "fuel": v.fuel.as_str(),
+                    "weight": v.weight,
+                    "days": t.days,
+                    "km_per_day": t.km / n,
+                    "hours_per_day": t.hours / n,
+                    "stopped_share": if t.hours > 0.0 { t.stopped_h / t.hours } else { 0.0 },
+                    "stops_per_day": t.stops as f64 / n,
+                })
+            })
+            .collect();
+        let doc = serde_json::json!({
+            "manifest": fleet.file,
+            "vehicles": rows,
+            "errors": errors,
+        });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else {
+        print_check_table(&fleet, &per_vehicle);
+    }
+    if let Some(p) = &a.stats {
+        let mut buf = Vec::new();
+        stats::write_csv(&mut buf, &all_stats)?;
+        write_atomic(p, &buf)?;
+        crate::say!(
+            "wrote {} day statistics to {}",
+            all_stats.len(),
+            p.display()
+        );
+    }
+    if let Some(p) = &a.reports {
+        write_atomic(p, serde_json::to_string_pretty(&reports)?.as_bytes())?;
+        crate::say!(
+            "wrote {} cleaning reports to {}",
+            reports.len(),
+            p.display()
+        );
+    }
+    if !errors.is_empty() {
+        bail!(
+            "{} of the fleet's sources could not be loaded (listed above)",
+            errors.len()
+        );
+    }
+    Ok(())
+}
+
+/// The per-vehicle table of `fleet check`.
+fn print_check_table(fleet: &Fleet, per_vehicle: &[Totals]) {
     println!(
         "{:<12} {:<22} {:<9} {:>6} {:>5} {:>9} {:>7} {:>7} {:>6}",
         "vehicle", "preset/file", "fuel", "weight", "days", "km/day", "h/day", "idle %", "stops"
     );
-    for (v, t) in fleet.vehicles.iter().zip(&per_vehicle) {
+    for (v, t) in fleet.vehicles.iter().zip(per_vehicle) {
         let n = t.days.max(1) as f64;
         let short: String = v
             .vehicle_source
@@ -249,31 +310,6 @@ fn check(a: &CheckArgs) -> Result<()> {
             t.stops as f64 / n
         );
     }
-    if let Some(p) = &a.stats {
-        let mut buf = Vec::new();
-        stats::write_csv(&mut buf, &all_stats)?;
-        write_atomic(p, &buf)?;
-        eprintln!(
-            "wrote {} day statistics to {}",
-            all_stats.len(),
-            p.display()
-        );
-    }
-    if let Some(p) = &a.reports {
-        write_atomic(p, serde_json::to_string_pretty(&reports)?.as_bytes())?;
-        eprintln!(
-            "wrote {} cleaning reports to {}",
-            reports.len(),
-            p.display()
-        );
-    }
-    if !errors.is_empty() {
-        bail!(
-            "{} of the fleet's sources could not be loaded (listed above)",
-            errors.len()
-        );
-    }
-    Ok(())
 }
 
 /// Marker kind of a `fleet ingest` folder ([`raps::fsio::marker`]).
@@ -302,7 +338,7 @@ fn ingest(a: &IngestArgs) -> Result<()> {
     marker::check_replaceable(&a.out, &kind, "the ingested days")?;
     let l = log::load(&a.log, &opts)?;
     for line in l.report.summary() {
-        eprintln!("note: {line}");
+        crate::say!("note: {line}");
     }
     // Each day as the model simulates it: parked stretches cut, so that `simulate --cycle`
     // on a day file, `fleet check` and `fleet run` agree.
@@ -335,9 +371,9 @@ fn ingest(a: &IngestArgs) -> Result<()> {
         marker::seal(dir, INGEST_KIND)?;
         Ok(())
     })?;
-    eprintln!(
-        "wrote {} day(s) to {} (parked stretches cut: {:.0} s)",
-        l.days.len(),
+    crate::say!(
+        "wrote {} to {} (parked stretches cut: {:.0} s)",
+        crate::say::count(l.days.len(), "day"),
         a.out.display(),
         l.days.iter().map(|d| d.parked_s()).sum::<f64>()
     );

@@ -79,7 +79,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     let (mut sink, opened) = sweep::open(&a.out, &fleet, &survey, &designs, shard, a.restart)?;
     sink.stop_after_calls = a.stop_after_calls;
     let m = &sink.manifest;
-    eprintln!(
+    crate::say!(
         "fleet sweep: {} vehicle entries, {} days, grid of {} designs: {} indices; shard {}/{}: {}..{}",
         fleet.vehicles.len(),
         survey.days,
@@ -95,7 +95,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         dropped_bytes,
     } = opened
     {
-        eprintln!(
+        crate::say!(
             "resuming {} at index {from}{}",
             a.out.display(),
             if dropped_bytes > 0 {
@@ -129,14 +129,14 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     print_notices(ev.as_mut());
     let s = sink.finish(started.elapsed().as_secs_f64())?;
     let secs = started.elapsed().as_secs_f64().max(1e-9);
-    eprintln!(
-        "{} design-days in {secs:.1} s: {:.0} design-days/s, {:.3e} design-steps/s ({})",
+    crate::say!(
+        "{} design-days in {secs:.1} s: {}, {} ({})",
         stats.pairs,
-        stats.pairs as f64 / secs,
-        stats.design_steps as f64 / secs,
+        crate::say::rate(stats.pairs as f64 / secs, "design-days"),
+        crate::say::rate(stats.design_steps as f64 / secs, "design-steps"),
         ev.describe()
     );
-    eprintln!(
+    crate::say!(
         "wrote {} ({} rows) and {}",
         a.out.display(),
         s.rows,
@@ -153,9 +153,9 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
     let inputs: Vec<&std::path::Path> = a.shards.iter().map(|p| p.as_path()).collect();
     let (s, notices) = sweep::merge(&inputs, &a.out)?;
     for n in notices {
-        eprintln!("note: {n}");
+        crate::say!("note: {n}");
     }
-    eprintln!(
+    crate::say!(
         "merged {} shards ({} rows) into {}",
         inputs.len(),
         s.rows,

@@ -81,7 +81,7 @@ impl AnalysisConfig {
         }
         if !(1..=255).contains(&self.options) {
             return Err(InputError::value(
-                "--options",
+                "--plan-options",
                 format!(
                     "expected 1 to 255 options per vehicle, found {}",
                     self.options
