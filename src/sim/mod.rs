@@ -4,6 +4,7 @@
 //! [`evaluate`], which turns a day into the docs/model.md §15 outputs.
 
 pub mod conventional;
+pub mod floor;
 pub mod ledger;
 pub mod raps;
 pub mod steps;

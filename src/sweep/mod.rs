@@ -215,7 +215,7 @@ impl Grid {
     }
 
     /// Block, bank count and threshold units of global index `i` (< total).
-    fn locate(&self, i: u64) -> (usize, u32, i64, i64) {
+    pub fn locate(&self, i: u64) -> (usize, u32, i64, i64) {
         let bi = self.blocks.partition_point(|b| b.first + b.len() <= i);
         let b = &self.blocks[bi];
         let local = i - b.first;

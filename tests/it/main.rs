@@ -16,6 +16,7 @@ mod fit_generator;
 mod fleet;
 mod fleet_analysis;
 mod fleet_report;
+mod fleet_search;
 mod fleet_sweep;
 mod fuzz_inputs;
 mod fuzz_logs;

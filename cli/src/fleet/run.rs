@@ -10,6 +10,7 @@ use crate::{BackendArg, evaluator, print_notices};
 use anyhow::Result;
 use clap::Args;
 use raps::fleet::analysis::refine::RefineConfig;
+use raps::fleet::analysis::search::Search;
 use raps::fleet::analysis::{self, AnalysisConfig, Evaluate, FleetStudy, Source};
 use raps::fleet::designs::FleetDesigns;
 use raps::fleet::engine::EngineConfig;
@@ -45,6 +46,13 @@ impl GridArgs {
             ..GridRequest::default()
         }
     }
+}
+
+/// `--search`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SearchArg {
+    Certified,
+    Exhaustive,
 }
 
 /// How the evaluation runs.
@@ -101,6 +109,10 @@ pub struct RunArgs {
     /// Seed of GA and SA.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// How the grid is searched: `certified` (bounds rule out what cannot win; the report
+    /// states why the result is exact) or `exhaustive` (every design on every day).
+    #[arg(long, value_enum, default_value_t = SearchArg::Certified)]
+    pub search: SearchArg,
     #[command(flatten)]
     pub grid: GridArgs,
     #[command(flatten)]
@@ -123,6 +135,10 @@ impl RunArgs {
             refined: self.refine,
             budget_usd: self.budget,
             engine: self.eval.engine(),
+            search: match self.search {
+                SearchArg::Certified => Search::Certified,
+                SearchArg::Exhaustive => Search::Exhaustive,
+            },
         }
     }
 }

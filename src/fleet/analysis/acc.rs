@@ -119,6 +119,52 @@ impl Consumer for Accumulator<'_> {
 
     fn vehicle_done(&mut self, v: usize) -> Result<(), FleetError> {
         let sums = self.open.remove(&v).unwrap_or_default();
+        let count = self.designs.count(v);
+        let options = self.fleet.vehicles[v].generators.len() as u64;
+        let complete = sums.len() as u64 == options * count;
+        let ctx = Finalise {
+            fleet: self.fleet,
+            designs: self.designs,
+            survey: self.survey,
+            bank_names: self.bank_names,
+            share: self.share,
+            options: self.options,
+        };
+        let packs = if complete { 0..count } else { 0..0 };
+        let r = ctx.vehicle(
+            v,
+            &mut packs.into_iter(),
+            &|g, j| &sums[(g as u64 * count + j) as usize],
+            &mut self.standard,
+        );
+        self.vehicles[v] = Some(r);
+        Ok(())
+    }
+}
+
+/// What judging a vehicle's designs needs (shared by the exhaustive [`Accumulator`] and the
+/// certified search, which has evaluated only some designs).
+pub struct Finalise<'a> {
+    pub fleet: &'a Fleet,
+    pub designs: &'a dyn DesignSet,
+    pub survey: &'a Survey,
+    pub bank_names: &'a [String],
+    pub share: f64,
+    /// Options per vehicle kept for the knapsack.
+    pub options: usize,
+}
+
+impl Finalise<'_> {
+    /// Vehicle `v`'s result from the sums of the local designs `packs` (rising), each with
+    /// every generator option (`sums(g, j)`): its optimum, its capex–saving options, and its
+    /// contribution to each pack's fleet saving in `standard`.
+    pub fn vehicle<'s>(
+        &self,
+        v: usize,
+        packs: &mut dyn Iterator<Item = u64>,
+        sums: &dyn Fn(usize, u64) -> &'s Sums,
+        standard: &mut StandardSums,
+    ) -> VehicleResult {
         let days = self.survey.vehicles[v].days;
         let count = self.designs.count(v);
         let options = self.fleet.vehicles[v].generators.len();
@@ -127,26 +173,22 @@ impl Consumer for Accumulator<'_> {
         let mut r = bare_result(self.fleet, self.survey, v, count);
         let mut best: Option<(usize, u64, crate::optim::Score)> = None;
         let mut candidates = Vec::new();
-        if sums.len() as u64 == options as u64 * count {
-            for j in 0..count {
-                // The pack's best generator option, for the standard design.
-                let mut pack: Option<(usize, crate::optim::Score)> = None;
-                for g in 0..options {
-                    let s = &sums[(g as u64 * count + j) as usize];
-                    let sc = s.score(days, self.share);
-                    if pack.is_none_or(|(_, b)| sc.better_than(&b)) {
-                        pack = Some((g, sc));
-                    }
-                    if best.is_none_or(|(_, _, b)| sc.better_than(&b)) {
-                        best = Some((g, j, sc));
-                    }
+        for j in packs {
+            // The pack's best generator option, for the standard design.
+            let mut pack: Option<(usize, crate::optim::Score)> = None;
+            for g in 0..options {
+                let sc = sums(g, j).score(days, self.share);
+                if pack.is_none_or(|(_, b)| sc.better_than(&b)) {
+                    pack = Some((g, sc));
                 }
-                if let Some((g, sc)) = pack {
-                    self.standard
-                        .add(self.designs.index_of(v, j), w, sc.feasible, conv - sc.cost);
-                    if sc.feasible && conv - sc.cost > 0.0 {
-                        candidates.push((g, j));
-                    }
+                if best.is_none_or(|(_, _, b)| sc.better_than(&b)) {
+                    best = Some((g, j, sc));
+                }
+            }
+            if let Some((g, sc)) = pack {
+                standard.add(self.designs.index_of(v, j), w, sc.feasible, conv - sc.cost);
+                if sc.feasible && conv - sc.cost > 0.0 {
+                    candidates.push((g, j));
                 }
             }
         }
@@ -160,7 +202,7 @@ impl Consumer for Accumulator<'_> {
                 v,
                 g,
                 j,
-                &sums[(g as u64 * count + j) as usize],
+                sums(g, j),
             )
         };
         if let Some((g, j, sc)) = best
@@ -172,7 +214,7 @@ impl Consumer for Accumulator<'_> {
         let mut front: Vec<(f64, f64, usize, u64)> = candidates
             .iter()
             .map(|&(g, j)| {
-                let s = &sums[(g as u64 * count + j) as usize];
+                let s = sums(g, j);
                 (s.initial_usd, conv - s.mean_cost(), g, j)
             })
             .collect();
@@ -189,8 +231,7 @@ impl Consumer for Accumulator<'_> {
             kept.iter().map(|&(g, j)| summary(g, j)).collect(),
             self.options,
         );
-        self.vehicles[v] = Some(r);
-        Ok(())
+        r
     }
 }
 

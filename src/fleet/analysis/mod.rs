@@ -19,6 +19,7 @@
 pub mod acc;
 pub mod knapsack;
 pub mod refine;
+pub mod search;
 pub mod standard;
 pub mod totals;
 pub mod vehicle;
@@ -32,6 +33,7 @@ use crate::eval::Evaluator;
 use crate::progress::Progress;
 use crate::sweep::GridRequest;
 use serde::Serialize;
+use search::{Certificate, Search};
 use standard::Standard;
 use std::time::Instant;
 use vehicle::VehicleResult;
@@ -52,6 +54,8 @@ pub struct AnalysisConfig {
     /// The capital budget, $, replacing the manifest's.
     pub budget_usd: Option<f64>,
     pub engine: EngineConfig,
+    /// How the grid is searched (certified: bounds and refinement; exhaustive: every design).
+    pub search: Search,
 }
 
 impl Default for AnalysisConfig {
@@ -64,6 +68,7 @@ impl Default for AnalysisConfig {
             refined: false,
             budget_usd: None,
             engine: EngineConfig::default(),
+            search: Search::default(),
         }
     }
 }
@@ -139,6 +144,11 @@ pub trait Source {
     fn evaluator(&mut self) -> Option<&mut dyn Evaluator> {
         None
     }
+    /// Whether [`Source::pass`] takes any design set (a sweep file holds the whole grid only,
+    /// so the certified search falls back to the exhaustive one on it).
+    fn any_designs(&self) -> bool {
+        false
+    }
 }
 
 /// Evaluations by the engine on an evaluator.
@@ -175,6 +185,10 @@ impl Source for Evaluate<'_> {
     fn evaluator(&mut self) -> Option<&mut dyn Evaluator> {
         Some(&mut *self.evaluator)
     }
+
+    fn any_designs(&self) -> bool {
+        true
+    }
 }
 
 /// The fleet standard's J over (SOC_low, SOC_high) at its bank and count.
@@ -194,7 +208,11 @@ pub struct Landscape {
 pub struct CountSaving {
     pub bank: String,
     pub banks: u32,
+    /// The best fleet saving found, $ (exact unless `ceiling_usd` is given).
     pub saving_usd: f64,
+    /// Where the certified search did not need this (bank, count) exactly: a ceiling on its
+    /// best fleet saving, $ (the true value lies in [`saving_usd`, `ceiling_usd`]).
+    pub ceiling_usd: Option<f64>,
 }
 
 /// Everything the fleet analyses found.
@@ -223,6 +241,8 @@ pub struct FleetStudy {
     /// What evaluated, and how fast.
     pub source: String,
     pub stats: EngineStats,
+    /// What the search proves about the optima, the frontiers and the standard pack.
+    pub certificate: Certificate,
     pub seconds: f64,
 }
 
@@ -239,37 +259,68 @@ pub fn run(
     let designs = FleetDesigns::new(fleet, &cfg.grid)?;
     let bank_names = designs.bank_names();
     let layout = Layout::new(fleet, survey, &designs);
-    progress.stage(
-        &format!(
-            "evaluating {} design-days: {} vehicle entries, {} days, {} designs in the grid, {} generator options",
-            layout.total,
-            fleet.vehicles.len(),
-            survey.days,
-            designs.grid.total,
-            fleet.generator_names.len()
-        ),
-        Some(layout.total),
-    );
-    let mut acc = acc::Accumulator::new(
+    let ctx = acc::Finalise {
         fleet,
-        &designs,
+        designs: &designs,
         survey,
-        &bank_names,
-        cfg.feasible_share,
-        cfg.options,
-        designs.grid.total,
-    );
-    let mut stats = source.pass(fleet, &designs, &layout, &mut acc, progress)?;
-    let mut vehicles: Vec<VehicleResult> = acc
-        .vehicles
-        .iter()
-        .enumerate()
-        .map(|(v, r)| {
-            r.clone()
-                .unwrap_or_else(|| acc::bare_result(fleet, survey, v, designs.count(v)))
-        })
-        .collect();
-    let sums = acc.standard;
+        bank_names: &bank_names,
+        share: cfg.feasible_share,
+        options: cfg.options,
+    };
+    let designs_total: u64 = (0..fleet.vehicles.len()).map(|v| designs.count(v)).sum();
+    let (mut vehicles, sums, mut stats, certificate, ceilings) =
+        if cfg.search == Search::Certified && source.any_designs() {
+            let mut pass = |d: &dyn DesignSet,
+                            l: &Layout,
+                            c: &mut dyn Consumer,
+                            p: &mut dyn Progress| source.pass(fleet, d, l, c, p);
+            let f = search::certified(fleet, survey, &designs, &ctx, &mut pass, progress)?;
+            (
+                f.vehicles,
+                f.standard,
+                f.stats,
+                f.certificate,
+                f.count_ceilings,
+            )
+        } else {
+            progress.stage(
+                &format!(
+                    "evaluating {} design-days: {} vehicle entries, {} days, {} designs in the grid, {} generator options",
+                    layout.total,
+                    fleet.vehicles.len(),
+                    survey.days,
+                    designs.grid.total,
+                    fleet.generator_names.len()
+                ),
+                Some(layout.total),
+            );
+            let mut acc = acc::Accumulator::new(
+                fleet,
+                &designs,
+                survey,
+                &bank_names,
+                cfg.feasible_share,
+                cfg.options,
+                designs.grid.total,
+            );
+            let stats = source.pass(fleet, &designs, &layout, &mut acc, progress)?;
+            let vehicles = acc
+                .vehicles
+                .iter()
+                .enumerate()
+                .map(|(v, r)| {
+                    r.clone()
+                        .unwrap_or_else(|| acc::bare_result(fleet, survey, v, designs.count(v)))
+                })
+                .collect();
+            (
+                vehicles,
+                acc.standard,
+                stats,
+                Certificate::exhaustive(designs_total),
+                Vec::new(),
+            )
+        };
     let standard = match sums.best() {
         None => None,
         Some(index) => {
@@ -332,6 +383,7 @@ pub fn run(
         &bank_names,
         &sums,
         standard.as_ref(),
+        &ceilings,
     );
     let budget = cfg.budget_usd.or(fleet.economics.capital_budget_usd);
     let plan = totals::budget(&vehicles, budget);
@@ -363,6 +415,7 @@ pub fn run(
         electricity_usd_per_kwh: fleet.economics.electricity_price_per_kwh,
         source: source.describe(),
         stats,
+        certificate,
         seconds: started.elapsed().as_secs_f64(),
     })
 }
@@ -418,6 +471,7 @@ fn landscapes(
     bank_names: &[String],
     sums: &standard::StandardSums,
     standard: Option<&Standard>,
+    ceilings: &[Option<f64>],
 ) -> (Option<Landscape>, Vec<CountSaving>) {
     let conv: f64 = survey
         .vehicles
@@ -437,6 +491,7 @@ fn landscapes(
                 bank: bank_names[b.bank].clone(),
                 banks: n,
                 saving_usd: best,
+                ceiling_usd: ceilings.get(by_count.len()).copied().flatten(),
             });
         }
     }

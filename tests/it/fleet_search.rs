@@ -1,0 +1,174 @@
+//! The certified fleet search against the exhaustive one on synthetic fleets: the same
+//! per-vehicle optima and capex–saving options, the same standard pack and landscape, the
+//! same retrofit order and totals; the fleet's best saving per (bank, count) exact or inside
+//! its stated ceiling; and the fuel floor the bounds rest on below every design's fuel.
+
+use crate::fleet_analysis::{SMALL, URBAN, manifest, study};
+use raps::design::{Design, random_designs};
+use raps::fleet::analysis::AnalysisConfig;
+use raps::fleet::analysis::search::Search;
+use raps::fleet::{Fleet, cases};
+use raps::sim::{self, floor::fuel_floor_l};
+use raps::sweep::GridRequest;
+
+/// Six vans of three synthetic classes, two to three days each, two with a generator option.
+const MIXED: &str = r#"
+name = "mixed"
+[economics]
+fuel_price_per_l = 1.8
+capital_budget_usd = 15000
+[[vehicle]]
+id = "a"
+preset = "gmc_savana_2500"
+generators = ["own", "belt_14v_250a"]
+[[vehicle.days]]
+synth = "urban"
+days = 3
+seed = 11
+[[vehicle]]
+id = "b"
+preset = "ford_transit_250"
+count = 3
+[[vehicle.days]]
+synth = "suburban"
+days = 2
+seed = 12
+[[vehicle]]
+id = "c"
+preset = "ford_transit_connect"
+[[vehicle.days]]
+synth = "regional"
+days = 2
+seed = 13
+[[vehicle]]
+id = "d"
+preset = "gmc_savana_2500"
+[[vehicle.days]]
+synth = "urban"
+days = 2
+seed = 14
+[[vehicle]]
+id = "e"
+preset = "ford_transit_250"
+generators = ["own", "belt_14v_250a"]
+[[vehicle.days]]
+synth = "urban"
+days = 2
+seed = 15
+[[vehicle]]
+id = "f"
+preset = "ford_transit_connect"
+weight = 2
+[[vehicle.days]]
+synth = "suburban"
+days = 2
+seed = 16
+"#;
+
+fn grids() -> Vec<GridRequest> {
+    vec![
+        GridRequest {
+            banks: vec!["EV12_8DA_A".into(), "GBS_100AH_4S".into()],
+            soc_step: 0.1,
+            battery_budget_usd: 3000.0,
+            ..GridRequest::default()
+        },
+        GridRequest {
+            banks: vec!["EV12_8DA_A".into(), "GBS_100AH_4S".into()],
+            soc_step: 0.05,
+            battery_budget_usd: 5000.0,
+            ..GridRequest::default()
+        },
+    ]
+}
+
+fn both(fleet: &Fleet, grid: &GridRequest) -> (raps::fleet::analysis::FleetStudy, raps::fleet::analysis::FleetStudy) {
+    let cfg = |search| AnalysisConfig {
+        grid: grid.clone(),
+        search,
+        ..AnalysisConfig::default()
+    };
+    (
+        study(fleet, &cfg(Search::Certified)),
+        study(fleet, &cfg(Search::Exhaustive)),
+    )
+}
+
+#[test]
+fn certified_search_finds_what_the_exhaustive_search_finds() {
+    let mut pruned = false;
+    for (name, text) in [("small", SMALL), ("urban", URBAN), ("mixed", MIXED)] {
+        let dir = tempfile::tempdir().unwrap();
+        let fleet = Fleet::load(&manifest(dir.path(), text)).unwrap();
+        for grid in grids() {
+            let (c, e) = both(&fleet, &grid);
+            let at = format!("{name} at step {}", grid.soc_step);
+            assert_eq!(c.certificate.search, Search::Certified, "{at}");
+            assert!(c.certificate.exact, "{at}");
+            assert!(c.certificate.statement.starts_with("exact: "), "{at}");
+            assert_eq!(e.certificate.search, Search::Exhaustive, "{at}");
+            assert_eq!(c.vehicles, e.vehicles, "{at}: per-vehicle optima and options");
+            assert_eq!(c.standard, e.standard, "{at}: standard pack");
+            assert_eq!(c.landscape, e.landscape, "{at}: standard landscape");
+            assert_eq!(c.plan, e.plan, "{at}: retrofit order");
+            assert_eq!(c.totals, e.totals, "{at}: totals");
+            assert_eq!(c.by_count.len(), e.by_count.len());
+            for (x, y) in c.by_count.iter().zip(&e.by_count) {
+                assert_eq!((&x.bank, x.banks), (&y.bank, y.banks));
+                assert_eq!(y.ceiling_usd, None);
+                match x.ceiling_usd {
+                    None => assert_eq!(x.saving_usd, y.saving_usd, "{at}: {x:?}"),
+                    Some(top) => assert!(
+                        x.saving_usd <= y.saving_usd && y.saving_usd <= top,
+                        "{at}: {x:?} against {y:?}"
+                    ),
+                }
+            }
+            let cert = &c.certificate;
+            assert_eq!(cert.designs_total, e.certificate.designs_total);
+            assert!(cert.designs_evaluated <= cert.designs_total);
+            assert!(c.stats.pairs <= e.stats.pairs + e.stats.pairs / 2);
+            pruned |= cert.designs_evaluated < cert.designs_total;
+        }
+    }
+    assert!(pruned, "the bounds ruled nothing out on any fleet");
+}
+
+#[test]
+fn the_fuel_floor_is_below_every_designs_fuel() {
+    let dir = tempfile::tempdir().unwrap();
+    let fleet = Fleet::load(&manifest(dir.path(), MIXED)).unwrap();
+    let mut checked = 0;
+    let mut tight = 0;
+    for day in fleet.days() {
+        let d = cases::prepare(&fleet, day.unwrap());
+        let fv = &fleet.vehicles[d.info.vehicle];
+        for g in 0..fv.generators.len() {
+            let case = cases::case(&fleet, &d, g).unwrap();
+            let designs: Vec<Design> = random_designs(
+                &case.params.banks,
+                case.peak_service_w,
+                60,
+                6,
+                7 + d.info.index as u64,
+            );
+            for design in designs {
+                let m = case.design_model(&design);
+                let floor = fuel_floor_l(&case, m.mass_kg);
+                let e = sim::evaluate(&case, &design);
+                assert!(
+                    floor <= e.fuel_l_per_day,
+                    "{}: {design:?}: floor {floor} L above {} L",
+                    d.info.label,
+                    e.fuel_l_per_day
+                );
+                assert!(floor > 0.0);
+                tight += (floor > 0.5 * e.fuel_l_per_day) as u32;
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 500);
+    // The floor is a real bound, not zero: most of a day's fuel is the driving.
+    assert!(tight * 2 > checked, "{tight} of {checked}");
+}
