@@ -177,13 +177,11 @@ impl CpuEvaluator {
 
 impl Evaluator for CpuEvaluator {
     fn describe(&self) -> String {
+        let n = self.threads();
+        let threads = format!("{n} thread{}", if n == 1 { "" } else { "s" });
         match self.path {
-            CpuPath::Scalar => format!("CPU scalar, float64, {} threads", self.threads()),
-            p => format!(
-                "CPU {p} ×{} lanes, float64, {} threads",
-                p.lanes(),
-                self.threads()
-            ),
+            CpuPath::Scalar => format!("CPU scalar, float64, {threads}"),
+            p => format!("CPU {p} ×{} lanes, float64, {threads}", p.lanes()),
         }
     }
 

@@ -298,6 +298,7 @@ fn memory_is_per_vehicle_not_per_day() {
         "cargo_mass_kg = [300, 700, 300, 700, 300, 700]",
     );
     let fleet = Fleet::load(&manifest(dir.path(), &text)).unwrap();
+    // Exhaustive, so that the small calls are many; the big run below is certified.
     let cfg = AnalysisConfig {
         grid: grid(),
         options: 3,
@@ -305,6 +306,7 @@ fn memory_is_per_vehicle_not_per_day() {
             days_per_call: 2,
             pairs_per_call: 100,
         },
+        search: raps::fleet::analysis::search::Search::Exhaustive,
         ..AnalysisConfig::default()
     };
     let s = study(&fleet, &cfg);

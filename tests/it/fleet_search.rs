@@ -82,7 +82,13 @@ fn grids() -> Vec<GridRequest> {
     ]
 }
 
-fn both(fleet: &Fleet, grid: &GridRequest) -> (raps::fleet::analysis::FleetStudy, raps::fleet::analysis::FleetStudy) {
+fn both(
+    fleet: &Fleet,
+    grid: &GridRequest,
+) -> (
+    raps::fleet::analysis::FleetStudy,
+    raps::fleet::analysis::FleetStudy,
+) {
     let cfg = |search| AnalysisConfig {
         grid: grid.clone(),
         search,
@@ -107,7 +113,10 @@ fn certified_search_finds_what_the_exhaustive_search_finds() {
             assert!(c.certificate.exact, "{at}");
             assert!(c.certificate.statement.starts_with("exact: "), "{at}");
             assert_eq!(e.certificate.search, Search::Exhaustive, "{at}");
-            assert_eq!(c.vehicles, e.vehicles, "{at}: per-vehicle optima and options");
+            assert_eq!(
+                c.vehicles, e.vehicles,
+                "{at}: per-vehicle optima and options"
+            );
             assert_eq!(c.standard, e.standard, "{at}: standard pack");
             assert_eq!(c.landscape, e.landscape, "{at}: standard landscape");
             assert_eq!(c.plan, e.plan, "{at}: retrofit order");

@@ -45,6 +45,7 @@ mod shader_validation;
 mod simd_cpu;
 mod simd_sweep;
 mod simulate_cli;
+mod slurm;
 mod strict_inputs;
 mod study;
 mod sweep;

@@ -1,6 +1,7 @@
 //! `raps bench`: design-steps per second of each evaluation path on one day.
 //!
-//! The paths: the CPU backend on 1 thread and on all threads (unless `--backend gpu`), on
+//! It names the CPU model and the vector path first (stdout). The paths: the CPU backend on
+//! 1 thread and on all threads (unless `--backend gpu`), on
 //! each CPU path of `--cpu-path` (scalar, avx2, avx512; default the fastest, or the one
 //! `RAPS_CPU_PATH` names)
 //! side by side, and the GPU (unless `--backend cpu`). `--backend auto` takes the GPU by the same rule as
@@ -35,8 +36,10 @@ pub struct BenchArgs {
     /// RAPS_GPU_ADAPTER); `gpu` = the GPU alone, any adapter; `cpu` = the CPU alone.
     #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
     pub backend: BackendArg,
-    /// Designs per CPU timing on all threads (a quarter on 1 thread).
-    #[arg(long, default_value_t = 2048)]
+    /// Designs per CPU timing on all threads (half on 1 thread). The default is large enough
+    /// for steady-state throughput: at 2,048 designs a 2-core AVX2 CPU reports about half of
+    /// it (thread start-up and the last, partly filled vector groups dominate).
+    #[arg(long, default_value_t = 16_384)]
     pub cpu_designs: usize,
     /// CPU paths to time, side by side: `scalar` (the reference step in lockstep groups),
     /// `avx2`, `avx512`, `auto` (the fastest this CPU has), comma-separated, or `all` (every
@@ -86,6 +89,19 @@ fn cpu_paths(names: &[String], options: &EvalOptions) -> Result<Vec<CpuPath>> {
         new
     });
     Ok(out)
+}
+
+/// The CPU's model name (`/proc/cpuinfo` on Linux), or what the platform says it is.
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, m)| m.trim().to_string())
+        })
+        .unwrap_or_else(|| format!("unknown {} CPU", std::env::consts::ARCH))
 }
 
 /// One row of the table.
@@ -227,10 +243,22 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         a.repeat.max(1),
         paths.join("; ")
     );
+    // On stdout with the table, so that a saved table names the machine it was measured on.
+    println!(
+        "CPU: {} ({} logical cores); vector path: {} (fastest available: {})",
+        cpu_model(),
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
+        cpu.iter().map(|p| p.name()).collect::<Vec<_>>().join(", "),
+        CpuPath::ALL
+            .iter()
+            .rev()
+            .find(|p| p.available())
+            .map_or("scalar", |p| p.name())
+    );
     let mut rows = Vec::new();
     // Paths side by side within each thread count, so their ratio shares the machine's load.
     for (threads, n) in [
-        (Some(1), (a.cpu_designs / 4).max(1)),
+        (Some(1), (a.cpu_designs / 2).max(1)),
         (None, a.cpu_designs.max(1)),
     ] {
         for &p in &cpu {

@@ -32,8 +32,8 @@ use crate::error::InputError;
 use crate::eval::Evaluator;
 use crate::progress::Progress;
 use crate::sweep::GridRequest;
-use serde::Serialize;
 use search::{Certificate, Search};
+use serde::Serialize;
 use standard::Standard;
 use std::time::Instant;
 use vehicle::VehicleResult;
@@ -268,22 +268,23 @@ pub fn run(
         options: cfg.options,
     };
     let designs_total: u64 = (0..fleet.vehicles.len()).map(|v| designs.count(v)).sum();
-    let (mut vehicles, sums, mut stats, certificate, ceilings) =
-        if cfg.search == Search::Certified && source.any_designs() {
-            let mut pass = |d: &dyn DesignSet,
-                            l: &Layout,
-                            c: &mut dyn Consumer,
-                            p: &mut dyn Progress| source.pass(fleet, d, l, c, p);
-            let f = search::certified(fleet, survey, &designs, &ctx, &mut pass, progress)?;
-            (
-                f.vehicles,
-                f.standard,
-                f.stats,
-                f.certificate,
-                f.count_ceilings,
-            )
-        } else {
-            progress.stage(
+    let (mut vehicles, sums, mut stats, certificate, ceilings) = if cfg.search == Search::Certified
+        && source.any_designs()
+    {
+        let mut pass = |d: &dyn DesignSet,
+                        l: &Layout,
+                        c: &mut dyn Consumer,
+                        p: &mut dyn Progress| source.pass(fleet, d, l, c, p);
+        let f = search::certified(fleet, survey, &designs, &ctx, &mut pass, progress)?;
+        (
+            f.vehicles,
+            f.standard,
+            f.stats,
+            f.certificate,
+            f.count_ceilings,
+        )
+    } else {
+        progress.stage(
                 &format!(
                     "evaluating {} design-days: {} vehicle entries, {} days, {} designs in the grid, {} generator options",
                     layout.total,
@@ -294,33 +295,33 @@ pub fn run(
                 ),
                 Some(layout.total),
             );
-            let mut acc = acc::Accumulator::new(
-                fleet,
-                &designs,
-                survey,
-                &bank_names,
-                cfg.feasible_share,
-                cfg.options,
-                designs.grid.total,
-            );
-            let stats = source.pass(fleet, &designs, &layout, &mut acc, progress)?;
-            let vehicles = acc
-                .vehicles
-                .iter()
-                .enumerate()
-                .map(|(v, r)| {
-                    r.clone()
-                        .unwrap_or_else(|| acc::bare_result(fleet, survey, v, designs.count(v)))
-                })
-                .collect();
-            (
-                vehicles,
-                acc.standard,
-                stats,
-                Certificate::exhaustive(designs_total),
-                Vec::new(),
-            )
-        };
+        let mut acc = acc::Accumulator::new(
+            fleet,
+            &designs,
+            survey,
+            &bank_names,
+            cfg.feasible_share,
+            cfg.options,
+            designs.grid.total,
+        );
+        let stats = source.pass(fleet, &designs, &layout, &mut acc, progress)?;
+        let vehicles = acc
+            .vehicles
+            .iter()
+            .enumerate()
+            .map(|(v, r)| {
+                r.clone()
+                    .unwrap_or_else(|| acc::bare_result(fleet, survey, v, designs.count(v)))
+            })
+            .collect();
+        (
+            vehicles,
+            acc.standard,
+            stats,
+            Certificate::exhaustive(designs_total),
+            Vec::new(),
+        )
+    };
     let standard = match sums.best() {
         None => None,
         Some(index) => {

@@ -153,6 +153,11 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
         s.stats.design_steps as f64,
         s.stats.calls
     )));
+    b.push(Block::Paragraph(format!(
+        "**Search ({}).** {} (docs/model.md, \"Bounds for the certified fleet search\").",
+        s.certificate.search.as_str(),
+        s.certificate.statement
+    )));
     Ok(b)
 }
 
@@ -195,6 +200,7 @@ pub fn write(s: &FleetStudy, generated: &str, out: &Path) -> Result<()> {
         "fingerprint": s.survey.fingerprint,
         "source": s.source,
         "evaluation": s.stats,
+        "certificate": s.certificate,
     });
     let params = serde_json::to_string_pretty(&params).expect("params serialise");
     let title = format!("RAPS fleet study: {}", s.name);

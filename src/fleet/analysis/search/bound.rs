@@ -16,8 +16,8 @@
 //! designs exactly.
 
 use crate::econ::{self, Economics};
-use crate::fleet::FleetError;
 use crate::fleet::Fleet;
+use crate::fleet::FleetError;
 use crate::fleet::cases;
 use crate::fleet::designs::{DesignSet, FleetDesigns};
 use crate::fleet::survey::Survey;
@@ -93,6 +93,9 @@ impl VehicleBounds {
     }
 }
 
+/// One case's (J floor, capex) per unit, with its vehicle and generator option.
+type Row = (usize, usize, Vec<(f64, f64)>);
+
 /// The bounds of every vehicle (one pass over the days, no design simulated).
 pub fn bounds(
     fleet: &Fleet,
@@ -127,9 +130,11 @@ pub fn bounds(
         let jobs: Vec<(usize, usize)> = batch
             .iter()
             .enumerate()
-            .flat_map(|(k, d)| (0..fleet.vehicles[d.info.vehicle].generators.len()).map(move |g| (k, g)))
+            .flat_map(|(k, d)| {
+                (0..fleet.vehicles[d.info.vehicle].generators.len()).map(move |g| (k, g))
+            })
             .collect();
-        let rows: Vec<(usize, usize, Vec<(f64, f64)>)> = jobs
+        let rows: Vec<Row> = jobs
             .par_iter()
             .map(|&(k, g)| {
                 let d = &batch[k];

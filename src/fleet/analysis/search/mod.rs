@@ -82,7 +82,8 @@ impl Certificate {
         Certificate {
             search: Search::Exhaustive,
             exact: true,
-            statement: "exact: every design of the grid was evaluated on every day of every vehicle".into(),
+            statement:
+                "exact: every design of the grid was evaluated on every day of every vehicle".into(),
             designs_evaluated: designs_total,
             designs_total,
             passes: 1,
@@ -331,7 +332,11 @@ pub fn certified(
         // The most any evaluated candidate cheaper than `capex` saves.
         let cheaper = |capex: f64| {
             let k = cands.partition_point(|c| c.0 < capex);
-            if k == 0 { f64::NEG_INFINITY } else { prefix[k - 1] }
+            if k == 0 {
+                f64::NEG_INFINITY
+            } else {
+                prefix[k - 1]
+            }
         };
         for (k, w) in want.iter_mut().enumerate() {
             let floor = b[v].min_floor(k);
@@ -345,7 +350,11 @@ pub fn certified(
         }
     }
     let fine = run.missing(&units, &|v, k| wanted[v][k]);
-    run.evaluate(fine, "every threshold pair of the units the bounds keep", progress)?;
+    run.evaluate(
+        fine,
+        "every threshold pair of the units the bounds keep",
+        progress,
+    )?;
 
     // 4. Packs whose fleet-saving ceiling reaches the best evaluated pack's saving.
     loop {
@@ -378,7 +387,11 @@ pub fn certified(
                 out
             })
             .collect();
-        run.evaluate(local, "packs that could still be the fleet standard", progress)?;
+        run.evaluate(
+            local,
+            "packs that could still be the fleet standard",
+            progress,
+        )?;
     }
     let judge = |run: &Run| {
         let mut standard = StandardSums::new(designs.grid.total);
@@ -397,7 +410,11 @@ pub fn certified(
     if let Some(p) = standard.best() {
         let k = bound::unit_of(&units, p);
         let local = run.missing(&units, &|_, u| u == k);
-        run.evaluate(local, "the standard pack's thresholds on every vehicle", progress)?;
+        run.evaluate(
+            local,
+            "the standard pack's thresholds on every vehicle",
+            progress,
+        )?;
     }
     let (vehicles, standard) = judge(&run);
     let (exact, ceiling, complete) = run.standard_ceilings(&units, &b, share);
