@@ -433,7 +433,7 @@ pub fn certified(
     let designs_evaluated: u64 = run.evaluated.iter().map(|e| e.len() as u64).sum();
     let designs_total: u64 = (0..fleet.vehicles.len()).map(|v| designs.count(v)).sum();
     let statement = format!(
-        "exact: {designs_evaluated} of {designs_total} (vehicle, design) pairs evaluated; every other design is in a (bank, count) unit whose J floor (its initial cost plus the fuel of an engine that is off at every stop past the shutdown delay and never charges, at the unit's mass) is above the vehicle's best feasible J, and whose saving ceiling is no more than the saving of an evaluated design with a lower capex; and every pack not evaluated on every vehicle has a fleet-saving ceiling below the standard pack's saving"
+        "exact: {designs_evaluated} of {designs_total} (vehicle, design) pairs evaluated; every other design is in a (bank, count) unit whose J floor (its initial cost plus the fuel of an engine that is off at every stop past the shutdown delay and never charges, at the unit's mass) is above the vehicle's best feasible J, and whose saving ceiling is at most 0 or at most the saving of an evaluated design with a lower capex; and every pack not evaluated on every vehicle has a fleet-saving ceiling below the standard pack's saving"
     );
     Ok(Found {
         vehicles,
