@@ -182,13 +182,10 @@ pub fn threads_words(n: usize) -> String {
 
 impl Evaluator for CpuEvaluator {
     fn describe(&self) -> String {
+        let threads = threads_words(self.threads());
         match self.path {
-            CpuPath::Scalar => format!("CPU scalar, float64, {}", threads_words(self.threads())),
-            p => format!(
-                "CPU {p} ×{} lanes, float64, {}",
-                p.lanes(),
-                threads_words(self.threads())
-            ),
+            CpuPath::Scalar => format!("CPU scalar, float64, {threads}"),
+            p => format!("CPU {p} ×{} lanes, float64, {threads}", p.lanes()),
         }
     }
 
