@@ -12,7 +12,7 @@ use super::ReportError;
 pub use super::csv::{by_count_csv, convergence_csv, depends_csv, ledger_csv, optima_csv};
 use super::doc::{Block, html, markdown};
 use super::figures::day_figures;
-use super::format::{day_phrase, objective, pretty_cycle};
+use super::format::{day_phrase, objective, per_l, pretty_cycle};
 use super::tables::{fuel_table, optima_tables, optimiser_table};
 use super::verdict::{glance_table, headline_figure, verdict};
 use crate::fsio::FsError;
@@ -55,15 +55,44 @@ exhaustive grid; the thesis' GA and SA runs are single MATLAB runs with unknown 
 their optima (e.g. SOC_low at exactly the floor for SA) are not expected to match ours.",
 ];
 
-/// The title: the thesis' van and reefer when the study runs them.
+/// The title: the thesis' van and reefer when the study runs them, else the vehicle and
+/// the service load.
 fn title(s: &Study) -> String {
     let defaults = s.params == crate::params::Params::defaults()
         && s.service == crate::cycle::ServiceLoad::default_reefer().name;
     if defaults {
         "RAPS case study: GMC Savana 2500 with an 1100 W reefer".into()
     } else {
-        format!("RAPS case study ({} service load)", s.service)
+        format!(
+            "RAPS case study: {} with the {} service load",
+            s.params.vehicle.name, s.service
+        )
     }
+}
+
+/// The report's first line: what it is about (vehicle, days, service load, economics and
+/// currency).
+fn what_it_is(s: &Study) -> String {
+    let e = &s.params.economics;
+    let shipped = *e == crate::params::Params::defaults().economics;
+    let days: Vec<String> = s.cycles.iter().map(|c| day_phrase(&c.cycle)).collect();
+    format!(
+        "Vehicle `{}`; {} {}; service load `{}`; economics: {} ({} fuel, ${:.2}/kWh electricity, \
+{} working days a year over {} years); amounts in US dollars (USD).",
+        s.params.vehicle.name,
+        if days.len() == 1 { "day" } else { "days" },
+        days.join(" and "),
+        s.service,
+        if shipped {
+            "the shipped prices"
+        } else {
+            "changed prices"
+        },
+        per_l(e.fuel_price_per_l),
+        e.electricity_price_per_kwh,
+        crate::report::format::number(e.days_per_year, 0),
+        crate::report::format::number(e.years, 0),
+    )
 }
 
 /// Builds the report's blocks.
@@ -76,6 +105,7 @@ pub fn blocks(s: &Study, generated: &str) -> Result<Vec<Block>> {
     let any_thesis = covered.iter().any(|&c| c);
     let mut b = vec![
         Block::Heading(1, title(s)),
+        Block::Paragraph(what_it_is(s)),
         Block::Note(generated.to_string()),
         Block::Heading(2, "Verdict".into()),
         verdict(s),
@@ -146,12 +176,16 @@ SOC_high {:.2}: {:.2} L/day, J = {} $.",
             3,
             format!("Optimal designs per bank{table_no}"),
         ));
-        b.push(Block::Paragraph(
-            "Per bank: the GA and SA optima (with the thesis' and the difference Δ below each) \
-and the grid optimum. Costs are over the horizon; initial = batteries with tax, accessories and \
-generator; payback = initial cost / yearly fuel saving."
-                .into(),
-        ));
+        b.push(Block::Paragraph(format!(
+            "Per bank: the GA and SA optima{} and the grid optimum. Costs are over the horizon; \
+initial = batteries with tax, accessories and generator; payback = initial cost / yearly fuel \
+saving.",
+            if with_thesis {
+                " (with the thesis' and the difference Δ below each)"
+            } else {
+                ""
+            }
+        )));
         b.push(Block::Tables(vec![
             ("Design and added cost:".into(), design),
             ("Fuel and savings:".into(), savings),

@@ -64,7 +64,10 @@ pub fn change_words(c: &ParamChange) -> String {
         format!(" {unit}")
     };
     let rel = match (c.from.as_f64(), c.to.as_f64()) {
-        (Some(a), Some(b)) if a != 0.0 => format!(" ({:+.0} %)", 100.0 * (b - a) / a),
+        (Some(a), Some(b)) if a != 0.0 => format!(
+            " ({} %)",
+            crate::report::format::signed(100.0 * (b - a) / a, 0)
+        ),
         _ => String::new(),
     };
     format!(
@@ -165,7 +168,7 @@ fn table(s: &Study, d: &Depends, rows: &[&Scenario]) -> Table {
         &[
             "assumptions",
             "best design",
-            "SOC_low–SOC_high",
+            "SOC low–high",
             "idle fuel L/h",
             "conv. fuel L/day",
             "RAPS fuel L/day",
@@ -188,11 +191,11 @@ fn table(s: &Study, d: &Depends, rows: &[&Scenario]) -> Table {
             format!("{:.2}", sc.idle_fuel_lph),
             format!("{:.2}", sc.conventional_fuel_l),
             format!("{:.2}", sc.best.fuel_l_per_day),
-            format!("{:.0}", k.total_saving),
+            crate::report::format::number(k.total_saving, 0),
             if sc.kind == Kind::Default {
                 "—".into()
             } else {
-                format!("{:+.0}", k.total_saving - base)
+                crate::report::format::signed(k.total_saving - base, 0)
             },
             years(k.net_payback_years),
             pays_words(sc, &d.default),
@@ -275,7 +278,7 @@ fn waterfall_figure(s: &Study, days: &[(&CycleStudy, &Depends)]) -> Result<Block
         &panels,
         &|v| usd_signed(v),
         &|v| usd_signed(v),
-        Size::new(1100, 130 + 27 * n),
+        Size::new(960, 60 + panels.len() as u32 * (100 + 24 * n)),
     )?;
     Ok(Block::Figure {
         file: "depends_waterfall.svg".into(),

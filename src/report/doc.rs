@@ -69,6 +69,43 @@ pub fn esc(s: &str) -> String {
 pub fn md_to_html(md: &str) -> String {
     let mut out = String::new();
     push_html(&mut out, Parser::new(md));
+    keep_signs(&out)
+}
+
+/// Wraps each signed number in running text (`−$1,596`, `+4.1`) in `<span class="nb">`, so
+/// that a line never breaks between the sign and its digits (without invisible characters).
+fn keep_signs(html: &str) -> String {
+    let c: Vec<char> = html.chars().collect();
+    let mut out = String::with_capacity(html.len() + 64);
+    let (mut i, mut in_tag) = (0, false);
+    while i < c.len() {
+        let ch = c[i];
+        let next_starts = |j: usize| c.get(j).is_some_and(|n| *n == '$' || n.is_ascii_digit());
+        if ch == '<' {
+            in_tag = true;
+        } else if ch == '>' {
+            in_tag = false;
+        } else if !in_tag && (ch == '−' || ch == '+') && next_starts(i + 1) {
+            let mut j = i + 1;
+            while j < c.len() {
+                let d = c[j];
+                let inner =
+                    matches!(d, ',' | '.') && c.get(j + 1).is_some_and(char::is_ascii_digit);
+                if d.is_ascii_alphanumeric() || d == '$' || inner || d == '%' && j == i + 1 {
+                    j += 1;
+                } else {
+                    break;
+                }
+            }
+            out.push_str("<span class=\"nb\">");
+            out.extend(&c[i..j]);
+            out.push_str("</span>");
+            i = j;
+            continue;
+        }
+        out.push(ch);
+        i += 1;
+    }
     out
 }
 
@@ -178,7 +215,8 @@ blockquote{color:#555;border-left:4px solid #ddd;margin:1em 0;padding:0.2em 1em}
 figure{margin:1.5em 0}figcaption{font-style:italic;color:#555;max-width:900px}
 figure svg{max-width:100%;height:auto}
 .row{display:flex;flex-wrap:wrap;gap:0 1.5em}.row figure{flex:0 1 560px;margin:1em 0}
-code{background:#f6f6f6;padding:0 0.2em}
+code{background:#f6f6f6;padding:0 0.2em}.nb{white-space:nowrap}
+@media (max-width:1100px){table{font-size:0.78em}td:first-child{white-space:normal}}
 ";
 
 fn table_html(s: &mut String, t: &Table) {
@@ -268,4 +306,19 @@ pub fn html(title: &str, blocks: &[Block]) -> String {
     }
     s.push_str("</body></html>\n");
     s
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_sign_stays_with_its_number() {
+        let h = super::md_to_html("best −$1,596, then +4.1 %. A + B, x−y and <b>");
+        assert!(
+            h.contains(
+                "best <span class=\"nb\">−$1,596</span>, then <span class=\"nb\">+4.1</span> %."
+            ),
+            "{h}"
+        );
+        assert!(h.contains("A + B, x−y"), "{h}");
+    }
 }

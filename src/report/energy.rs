@@ -239,7 +239,7 @@ pub fn figure(s: &Study, c: &CycleStudy) -> Result<Block, ReportError> {
                 format!("{v:.2}")
             }
         },
-        1100,
+        960,
     )?;
     Ok(Block::Figure {
         file: format!("{}_energy.svg", c.cycle),

@@ -116,7 +116,7 @@ pub fn day_figures(s: &Study, c: &CycleStudy) -> Result<Vec<Block>, ReportError>
                 &[],
                 YScale::Log10,
                 None,
-                Size::new(580, 400),
+                Size::new(560, 400),
             ),
             true,
         )?);

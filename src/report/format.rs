@@ -1,15 +1,18 @@
 //! How the report writes numbers: table cells ([`money`], [`years`], [`delta`]) and prose
 //! ([`usd`], [`usd_signed`], [`per_l`]), plus the day names.
+//!
+//! One number format everywhere, figures included ([`number`], [`signed`], [`grouped`]):
+//! the real minus sign U+2212 (never "−0"), thousands separators from 10,000 up in prose and
+//! figures ([`grouped`] also below), half away from zero rounding at the decimals asked for
+//! (Rust's `{:.N}`), and no zero-width or other invisible characters. Figure ticks and
+//! value labels call these functions, so an axis reads like its bars.
 
 use crate::sim::Evaluation;
 
-/// A table cell in dollars with one decimal, "—" when not finite.
+/// A table cell in dollars with one decimal, thousands separators and the minus sign
+/// (`−1,234.5`), "—" when not finite.
 pub fn money(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:.1}")
-    } else {
-        "—".into()
-    }
+    number(x, 1)
 }
 
 /// J of an evaluation, or "infeasible" (by its flag).
@@ -35,36 +38,67 @@ pub fn delta(ours: f64, theirs: f64) -> String {
     if theirs == 0.0 || !ours.is_finite() {
         return "—".into();
     }
-    format!("{:+.1} %", 100.0 * (ours - theirs) / theirs.abs())
+    format!("{} %", signed(100.0 * (ours - theirs) / theirs.abs(), 1))
+}
+
+/// `x` with `decimals` decimals, thousands separators and the minus sign U+2212 (no sign on
+/// a value that rounds to zero): `−1,234.5`; "—" when not finite.
+pub fn number(x: f64, decimals: usize) -> String {
+    signed_with(x, decimals, "", "")
+}
+
+/// [`number`] with a sign on positive values too: `+1,234`, `−5.0`, `0`.
+pub fn signed(x: f64, decimals: usize) -> String {
+    signed_with(x, decimals, "+", "")
+}
+
+/// The digits of `|x|` at `decimals`, grouped in thousands: `1,234,567.89`.
+pub fn grouped(x: f64, decimals: usize) -> String {
+    let digits = format!("{:.*}", decimals, x.abs());
+    let (int, frac) = match digits.split_once('.') {
+        Some((i, f)) => (i, Some(f)),
+        None => (digits.as_str(), None),
+    };
+    let mut out = String::new();
+    for (i, c) in int.chars().enumerate() {
+        if i > 0 && (int.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    if let Some(f) = frac {
+        out.push('.');
+        out.push_str(f);
+    }
+    out
+}
+
+/// `prefix` (e.g. a currency symbol) after the sign: `−$1,499`, `+$2,306`; `plus` is the
+/// sign written on positive values ("" or "+").
+fn signed_with(x: f64, decimals: usize, plus: &str, prefix: &str) -> String {
+    if !x.is_finite() {
+        return "—".into();
+    }
+    let body = grouped(x, decimals);
+    let zero = !body.bytes().any(|b| (b'1'..=b'9').contains(&b));
+    let sign = if zero {
+        ""
+    } else if x < 0.0 {
+        "−"
+    } else {
+        plus
+    };
+    format!("{sign}{prefix}{body}")
 }
 
 /// Whole dollars with thousands separators: `$3,472`, `−$1,499`.
 pub fn usd(x: f64) -> String {
-    if !x.is_finite() {
-        return "—".into();
-    }
-    let digits = format!("{:.0}", x.abs());
-    let mut grouped = String::new();
-    for (i, c) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i).is_multiple_of(3) {
-            grouped.push(',');
-        }
-        grouped.push(c);
-    }
-    if x.round() < 0.0 {
-        format!("−${grouped}")
-    } else {
-        format!("${grouped}")
-    }
+    signed_with(x, 0, "", "$")
 }
 
 /// [`usd`] with a sign on gains too: `+$2,306`, `−$1,499`.
 pub fn usd_signed(x: f64) -> String {
-    if x.is_finite() && x.round() > 0.0 {
-        format!("+{}", usd(x))
-    } else {
-        usd(x)
-    }
+    signed_with(x, 0, "+", "$")
 }
 
 /// A fuel price: `$1.94/L`.
@@ -111,5 +145,26 @@ mod tests {
         assert_eq!(usd_signed(2305.6), "+$2,306");
         assert_eq!(usd_signed(-2305.6), "−$2,306");
         assert_eq!(per_l(1.9449), "$1.94/L");
+        assert_eq!(usd(f64::NAN), "—");
+    }
+
+    #[test]
+    fn numbers_read_alike_everywhere() {
+        assert_eq!(number(-1234.56, 1), "−1,234.6");
+        assert_eq!(number(-0.04, 1), "0.0");
+        assert_eq!(number(-0.0, 0), "0");
+        assert_eq!(number(12_345_678.0, 0), "12,345,678");
+        assert_eq!(number(0.755, 3), "0.755");
+        assert_eq!(signed(5.0, 0), "+5");
+        assert_eq!(signed(-5.0, 0), "−5");
+        assert_eq!(signed(0.2, 0), "0");
+        assert_eq!(grouped(-1000.0, 0), "1,000");
+        for s in [number(-5000.0, 0), usd(-953.0), usd_signed(-953.0)] {
+            assert!(
+                s.chars().all(|c| !c.is_whitespace()
+                    && !matches!(c, '\u{200b}'..='\u{200f}' | '\u{2060}' | '\u{feff}' | '-')),
+                "{s:?}"
+            );
+        }
     }
 }

@@ -5,7 +5,7 @@
 //! thesis covers the day (`with_thesis`).
 
 use super::doc::Table;
-use super::format::{delta, money, objective, pretty_cycle, years};
+use super::format::{delta, money, number, objective, pretty_cycle, years};
 use crate::sim::Evaluation;
 use crate::study::{CycleStudy, OptResult, Study, thesis};
 
@@ -49,9 +49,9 @@ fn ours(e: &Evaluation, h: Half) -> Vec<String> {
             money(c.total_added),
         ],
         Half::Savings => vec![
-            format!("{:.0}", c.conventional_fuel),
-            format!("{:.0}", c.fuel),
-            format!("{:.0}", c.fuel_saving),
+            number(c.conventional_fuel, 0),
+            number(c.fuel, 0),
+            number(c.fuel_saving, 0),
             money(c.total_saving),
             years(c.payback_years),
             objective(e),
@@ -70,9 +70,9 @@ fn theirs(t: &thesis::Optimum, h: Half) -> Vec<String> {
             money(t.total_added),
         ],
         Half::Savings => vec![
-            format!("{:.0}", t.conventional_fuel),
-            format!("{:.0}", t.fuel),
-            format!("{:.0}", t.fuel_saving),
+            number(t.conventional_fuel, 0),
+            number(t.fuel, 0),
+            number(t.fuel_saving, 0),
             money(t.total_saving),
             years(t.payback_years),
             money(t.fuel + t.plug_in + t.initial),
@@ -84,9 +84,9 @@ fn deltas(e: &Evaluation, t: &thesis::Optimum, h: Half) -> Vec<String> {
     let c = &e.costs;
     match h {
         Half::Design => vec![
-            format!("{:+.2}", 100.0 * e.design.soc_low - t.soc_low_pct),
-            format!("{:+.2}", 100.0 * e.design.soc_high - t.soc_high_pct),
-            format!("{:+}", e.design.banks as i64 - t.banks as i64),
+            crate::report::format::signed(100.0 * e.design.soc_low - t.soc_low_pct, 2),
+            crate::report::format::signed(100.0 * e.design.soc_high - t.soc_high_pct, 2),
+            crate::report::format::signed(e.design.banks as f64 - t.banks as f64, 0),
             delta(c.initial, t.initial),
             delta(c.plug_in, t.plug_in),
             delta(c.total_added, t.total_added),
@@ -138,7 +138,7 @@ pub fn optima_tables(s: &Study, c: &CycleStudy, with_thesis: bool) -> (Table, Ta
 }
 
 fn gap(r: &OptResult) -> String {
-    format!("{:+.3} %", 100.0 * r.gap)
+    format!("{} %", crate::report::format::signed(100.0 * r.gap, 3))
 }
 
 /// GA and SA per bank and over all banks against the exhaustive grid.

@@ -16,7 +16,7 @@ pub const HEADING: &str = "The thesis-like parameter set beside the default";
 const WITHIN: f64 = 0.03;
 
 fn pct(x: f64) -> String {
-    format!("{:+.1} %", 100.0 * x)
+    format!("{} %", crate::report::format::signed(100.0 * x, 1))
 }
 
 /// The parameter table: default, thesis-like, change and the calibration's bounds.
@@ -42,7 +42,10 @@ fn params_table(t: &ThesisLikeSet) -> Table {
             format!("{name}, {unit}")
         };
         let rel = match (c.from.as_f64(), c.to.as_f64()) {
-            (Some(a), Some(b)) if a != 0.0 => format!("{:+.0} %", 100.0 * (b - a) / a),
+            (Some(a), Some(b)) if a != 0.0 => format!(
+                "{} %",
+                crate::report::format::signed(100.0 * (b - a) / a, 0)
+            ),
             _ => "—".into(),
         };
         tab.rows.push(vec![
@@ -109,7 +112,7 @@ fn headline_table(s: &Study) -> Option<Table> {
             "day",
             "parameters",
             "best design",
-            "SOC_low–SOC_high",
+            "SOC low–high",
             "fuel saved L/day",
             &saving,
             "net payback years",
@@ -128,7 +131,7 @@ fn headline_table(s: &Study) -> Option<Table> {
                 design,
                 window,
                 format!("{:.2}", e.conventional_fuel_l_per_day - e.fuel_l_per_day),
-                format!("{:.0}", e.costs.total_saving),
+                crate::report::format::number(e.costs.total_saving, 0),
                 years(e.costs.net_payback_years),
             ]);
         }

@@ -11,7 +11,9 @@
 
 use super::ReportError;
 use super::doc::{Block, Table};
-use super::format::{day_phrase, design_words, per_l, pretty_cycle, usd, usd_signed, years};
+use super::format::{
+    day_phrase, design_words, number, per_l, pretty_cycle, usd, usd_signed, years,
+};
 use super::plots::{self, BarGroup, BarPanel, Size};
 use crate::sim::Evaluation;
 use crate::study::{CycleStudy, Study, break_even_fuel_price, thesis};
@@ -251,7 +253,7 @@ pub fn glance_table(s: &Study) -> Table {
             "day",
             "conventional fuel L/day",
             "best design",
-            "SOC_low–SOC_high",
+            "SOC low–high",
             "RAPS fuel L/day",
             "initial cost $",
             &saving,
@@ -278,8 +280,8 @@ pub fn glance_table(s: &Study) -> Table {
             design,
             window,
             format!("{:.2}", d.best.fuel_l_per_day),
-            format!("{:.0}", k.initial),
-            format!("{:.0}", k.total_saving),
+            number(k.initial, 0),
+            number(k.total_saving, 0),
             years(k.net_payback_years),
             d.break_even.map_or("—".into(), |p| format!("{p:.2}")),
         ]);
@@ -344,7 +346,7 @@ pub fn headline_figure(s: &Study) -> Result<Block, ReportError> {
         &panels,
         &|v| usd_signed(v),
         Size::new(
-            1100,
+            900,
             120 + 48 * panels.iter().map(|p| p.categories.len()).max().unwrap_or(1) as u32,
         ),
     )?;

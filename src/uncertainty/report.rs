@@ -12,19 +12,37 @@ use std::fmt::Write;
 use std::path::Path;
 
 fn usd(v: f64) -> String {
+    crate::report::format::usd(v)
+}
+
+/// A number in prose: three significant digits, the report's number format (`2.51`, `79.6`,
+/// `1,240`).
+fn sig(v: f64) -> String {
     if !v.is_finite() {
-        return format!("{v}");
+        return num(v);
     }
-    let r = v.round() as i64;
-    let s = r.unsigned_abs().to_string();
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i).is_multiple_of(3) {
-            out.push(',');
+    let a = v.abs();
+    let d = if a >= 100.0 || a == 0.0 {
+        0
+    } else {
+        (2 - a.log10().floor() as i32).clamp(0, 6) as usize
+    };
+    crate::report::format::number(v, d)
+}
+
+/// A design `BANK:n:lo:hi` in words: `2 × EV12_8DA_A (SOC 0.70–0.76)`.
+fn design_words(d: &str) -> String {
+    let p: Vec<&str> = d.split(':').collect();
+    match (
+        p.as_slice(),
+        p.get(2).and_then(|x| x.parse::<f64>().ok()),
+        p.get(3).and_then(|x| x.parse::<f64>().ok()),
+    ) {
+        ([bank, n, _, _], Some(lo), Some(hi)) => {
+            format!("{n}\u{a0}×\u{a0}{bank} (SOC {lo:.2}–{hi:.2})")
         }
-        out.push(c);
+        _ => d.to_string(),
     }
-    format!("{}${out}", if r < 0 { "−\u{2060}" } else { "" })
 }
 
 fn num(v: f64) -> String {
@@ -86,10 +104,14 @@ pub fn verdict(a: &Analysis) -> String {
         })
         .unwrap_or_else(|| format!("{} years", num(h)));
     let mut s = format!(
-        "In {} of {} scenarios the best design at nominal assumptions ({}) pays back within {years}; its expected total saving is {} (10–90 %: {} to {}), and the worst {:.0} % of scenarios average {}.",
+        "In {} of {} scenarios the best design at nominal assumptions, {}, pays back within {years}.",
         share(o.p_payback_within_horizon),
-        a.scenarios,
-        o.design,
+        crate::report::format::number(a.scenarios as f64, 0),
+        design_words(&o.design),
+    );
+    let _ = write!(
+        s,
+        " Its expected total saving is {} (10–90 %: {} to {}); the worst {:.0} % of scenarios average {}.",
         usd(o.mean_total_saving_usd),
         usd(o.quantiles_total_saving_usd[1]),
         usd(o.quantiles_total_saving_usd[5]),
@@ -97,54 +119,45 @@ pub fn verdict(a: &Analysis) -> String {
         usd(o.cvar_total_saving_usd)
     );
     if !o.nominal_feasible {
-        s += " (No design is feasible at nominal assumptions; this is the best infeasible one.)";
+        s += " No design is feasible at nominal assumptions; this is the best infeasible one.";
     }
     let top: Vec<String> = a
         .sensitivities
         .iter()
         .take(2)
-        .map(|t| {
-            format!(
-                "{} ({} between its 10th and 90th percentiles)",
-                t.label,
-                usd(t.swing_usd)
-            )
-        })
+        .map(|t| format!("{} (swing {})", t.label, usd(t.swing_usd)))
         .collect();
     if !top.is_empty() {
         let _ = write!(s, " The answer hangs most on {}.", top.join(" and "));
     }
     let b = &a.break_even;
-    let mut be = Vec::new();
     if let Some(p) = b.fuel_price_per_l {
-        be.push(format!(
-            "a fuel price of ${}/L (nominal ${}/L)",
-            num(p),
-            num(b.nominal_fuel_price_per_l)
-        ));
+        let _ = write!(
+            s,
+            " It breaks even at a fuel price of ${p:.2}/L (nominal ${:.2}/L).",
+            b.nominal_fuel_price_per_l
+        );
     }
     if let Some(k) = b.battery_price_scale {
-        be.push(format!("{}× today's battery prices", num(k)));
+        let _ = write!(s, " It breaks even at {}× today's battery prices.", sig(k));
     }
     if let (Some(v), Some(r)) = (b.idle.value, b.idle.idle_fuel_lph_at_break_even) {
-        be.push(format!(
-            "{} = {} (an unloaded idle fuel rate of {} L/h; nominal {} L/h)",
+        let _ = write!(
+            s,
+            " It breaks even at an unloaded idle fuel rate of {} L/h (nominal {} L/h; {} = {}).",
+            sig(r),
+            sig(b.idle.idle_fuel_lph_nominal),
             b.idle.path,
-            num(v),
-            num(r),
-            num(b.idle.idle_fuel_lph_nominal)
-        ));
-    }
-    if !be.is_empty() {
-        let _ = write!(s, " That design breaks even at {}.", be.join(", at "));
+            sig(v)
+        );
     }
     if b.idle.value.is_none() {
         let _ = write!(
             s,
             " No value of {} in [{}, {}] makes it break even (saving {} to {}).",
             b.idle.path,
-            num(b.idle.bracket.0),
-            num(b.idle.bracket.1),
+            sig(b.idle.bracket.0),
+            sig(b.idle.bracket.1),
             usd(b.idle.saving_at_bracket_usd.0),
             usd(b.idle.saving_at_bracket_usd.1)
         );
@@ -152,10 +165,10 @@ pub fn verdict(a: &Analysis) -> String {
     if a.best_expected != a.nominal_optimum || a.best_cvar != a.nominal_optimum {
         let _ = write!(
             s,
-            " Over the scenarios, the best expected saving comes from {} and the best worst-{:.0} % average from {}.",
-            a.designs[a.best_expected].design,
+            " Over the scenarios, the best expected saving comes from {}; the best worst-{:.0} % average from {}.",
+            design_words(&a.designs[a.best_expected].design),
             100.0 * a.cvar_share,
-            a.designs[a.best_cvar].design
+            design_words(&a.designs[a.best_cvar].design)
         );
     }
     s
@@ -203,7 +216,11 @@ fn design_row(s: &DesignStats, role: &str) -> Vec<String> {
 pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyError> {
     let mut b = vec![
         Block::Heading(1, "Will RAPS pay back? Uncertainty and sensitivity".into()),
-        Block::Paragraph(format!("**{}**", a.verdict)),
+        // The headline sentence in bold, the rest plain.
+        Block::Paragraph(match a.verdict.split_once(". ") {
+            Some((first, rest)) => format!("**{first}.** {rest}"),
+            None => format!("**{}**", a.verdict),
+        }),
         Block::Paragraph(format!(
             "Vehicle `{}`, day `{}`, service load `{}`; {} scenarios (seed {}) × {} designs; made with `{command}`.",
             a.vehicle,

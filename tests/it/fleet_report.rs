@@ -203,6 +203,7 @@ fn fleet_report_is_complete_and_renders_in_chromium() {
     );
     let bytes = std::fs::metadata(&shot).map(|m| m.len()).unwrap_or(0);
     assert!(bytes > 50_000, "{} is {bytes} bytes", shot.display());
+    crate::report_layout::check_widths(&out, "fleet");
 }
 
 #[test]

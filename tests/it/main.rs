@@ -40,6 +40,7 @@ mod presets;
 mod properties;
 mod real_logs;
 mod report_html;
+mod report_layout;
 mod shader_validation;
 mod simd_cpu;
 mod simd_sweep;

@@ -165,6 +165,7 @@ fn headings(probe: &serde_json::Value) -> Vec<String> {
 #[test]
 fn report_html_renders_in_chromium() {
     let (s, dir) = crate::study::default_study();
+    crate::report_layout::check_widths(dir, "case-study");
     let Some(probe) = render(dir) else { return };
     // 9 differences from the thesis, one verdict bullet per day.
     check_layout(dir, &probe, 9 + s.cycles.len() as u64);
@@ -264,4 +265,5 @@ fn study_off_the_thesis_writes_no_thesis_columns() {
     if let Some(probe) = render(&dir) {
         check_layout(&dir, &probe, 2);
     }
+    crate::report_layout::check_widths(&dir, "case-study-off-thesis");
 }

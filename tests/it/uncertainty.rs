@@ -221,6 +221,7 @@ fn break_even_values_zero_the_saving() {
     }
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("**In "), "the report opens with the verdict");
+    crate::report_layout::check_widths(&out, "uncertainty");
     let csv = std::fs::read_to_string(out.join("scenarios.csv")).unwrap();
     assert_eq!(csv.lines().count(), 21);
 }

@@ -119,7 +119,7 @@ pub fn payback_histogram(s: &FleetStudy) -> Result<Block, ReportError> {
     figure(
         "payback_histogram.svg",
         format!(
-            "Net payback of each vehicle's optimum (investment over the yearly fuel saving less plug-in electricity), vehicles counted with their entry's count; a RAPS pays back within the horizon below {} years",
+            "Net payback of each vehicle's optimum (investment over the yearly fuel saving less plug-in electricity), vehicles counted with their entry's count; a RAPS pays back within the horizon left of the dashed line at {} years",
             super::verdict::trim(h)
         ),
         histogram(
@@ -130,10 +130,10 @@ pub fn payback_histogram(s: &FleetStudy) -> Result<Block, ReportError> {
                 edges: &edges,
                 series: &[(String::new(), counts)],
                 extra: &extra,
-                vlines: &[],
+                vlines: &[(format!("{}-year horizon", super::verdict::trim(h)), h)],
                 count_labels: true,
             },
-            Size::new(620, 380),
+            Size::new(560, 380),
         ),
         true,
     )
@@ -181,7 +181,7 @@ pub fn idle_scatter(s: &FleetStudy) -> Result<Block, ReportError> {
                 groups: &short,
                 points: &points,
             },
-            Size::new(620, 380),
+            Size::new(560, 380),
         ),
         true,
     )

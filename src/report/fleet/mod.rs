@@ -102,21 +102,17 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
         Block::Table(tables::vehicles_table(s)),
         Block::Heading(2, "Retrofit order under the budget".into()),
     ];
-    b.push(Block::Paragraph(match s.plan.budget_usd {
-        Some(x) => format!(
-            "The plan with the largest saving within the {} budget, in the order to retrofit (saving per dollar first): {} of capex for {} saved over the horizon.",
-            usd(x),
-            usd(s.plan.capex_usd),
-            usd(s.plan.saving_usd)
-        ),
-        None => format!(
-            "The manifest sets no capital budget (`capital_budget_usd`): the plan is every vehicle worth equipping, in the order to retrofit (saving per dollar first), {} of capex for {} saved.",
-            usd(s.plan.capex_usd),
-            usd(s.plan.saving_usd)
-        ),
-    }));
-    b.push(Block::Table(tables::plan_table(s)));
-    b.push(figures::budget_curve(s)?);
+    if s.plan.picks.is_empty() {
+        // An empty plan is a sentence, not a table header and a flat curve.
+        b.push(Block::Paragraph(format!(
+            "Nothing to retrofit: no vehicle's best design saves money over the horizon{}, so there is no order to follow and no saving to plot against the capital spent.",
+            s.plan
+                .budget_usd
+                .map_or(String::new(), |x| format!(" within the {} budget", usd(x)))
+        )));
+    } else {
+        push_plan(&mut b, s)?;
+    }
     b.push(Block::Heading(2, "The fleet-standard design".into()));
     match &s.standard {
         Some(st) => {
@@ -154,6 +150,26 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
         s.stats.calls
     )));
     Ok(b)
+}
+
+/// The plan's sentence, its table and the budget curve (a plan with picks).
+fn push_plan(b: &mut Vec<Block>, s: &FleetStudy) -> Result<(), ReportError> {
+    b.push(Block::Paragraph(match s.plan.budget_usd {
+        Some(x) => format!(
+            "The plan with the largest saving within the {} budget, in the order to retrofit (saving per dollar first): {} of capex for {} saved over the horizon.",
+            usd(x),
+            usd(s.plan.capex_usd),
+            usd(s.plan.saving_usd)
+        ),
+        None => format!(
+            "The manifest sets no capital budget (`capital_budget_usd`): the plan is every vehicle worth equipping, in the order to retrofit (saving per dollar first), {} of capex for {} saved.",
+            usd(s.plan.capex_usd),
+            usd(s.plan.saving_usd)
+        ),
+    }));
+    b.push(Block::Table(tables::plan_table(s)));
+    b.push(figures::budget_curve(s)?);
+    Ok(())
 }
 
 fn known_entry(e: &str) -> bool {

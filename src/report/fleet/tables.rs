@@ -40,7 +40,7 @@ pub fn vehicles_table(s: &FleetStudy) -> Table {
         ],
         true,
     );
-    t.text_columns = vec![4, 5, 6];
+    t.text_columns = vec![4, 6];
     for r in &s.vehicles {
         let n = r.survey.days.max(1) as f64;
         let mut row = vec![
@@ -164,7 +164,7 @@ pub fn plan_table(s: &FleetStudy) -> Table {
         ],
         true,
     );
-    t.text_columns = vec![1, 3, 4, 5];
+    t.text_columns = vec![1, 3, 5];
     let (mut capex, mut saving) = (0.0, 0.0);
     for (k, p) in s.plan.picks.iter().enumerate() {
         capex += p.capex_usd;

@@ -1,6 +1,7 @@
 //! Axes and style shared by every chart: colours and font sizes, a linear coordinate with our
 //! own "nice" ticks (`Axis`, `Tk`), tick labels that stay short (`TickFormat`: `30k`,
-//! `0.75`, `4.0e-5`), log axes on plotters' own `log_scale()` (`log_range`), the mesh (grid,
+//! `0.75`, `−2,500`, `4.0e−5`, written by `report::format::number`; [`Axis::relabel`] writes
+//! them with a chart's own value format, e.g. money as `−$5,000`), log axes on plotters' own `log_scale()` (`log_range`), the mesh (grid,
 //! tick labels and axis descriptions, all in one style), the colours of dashed reference lines
 //! (`ref_line`) and the time unit of a trace over a day (`time_unit`).
 //!
@@ -39,7 +40,7 @@ pub(super) const DESC_PX: u32 = 14;
 pub(super) const LABEL_PX: u32 = 12;
 pub(super) const LEGEND_PX: u32 = 13;
 pub(super) const X_LABEL_AREA: u32 = 46;
-pub(super) const Y_LABEL_AREA: u32 = 66;
+pub(super) const Y_LABEL_AREA: u32 = 74;
 
 /// The colour of series `i`.
 pub(super) fn palette(i: usize) -> RGBColor {
@@ -150,6 +151,13 @@ impl Axis {
             labels,
             minor,
         }
+    }
+
+    /// The same ticks written by `label` (e.g. the chart's money format, so that the axis
+    /// reads like its bars).
+    pub fn relabel(mut self, label: &dyn Fn(f64) -> String) -> Self {
+        self.labels = self.ticks.iter().map(|&t| label(t)).collect();
+        self
     }
 
     /// An axis with no ticks (e.g. the colour bar's x).
@@ -284,10 +292,10 @@ impl TickFormat {
             if v == 0.0 {
                 return "0".into();
             }
-            return format!("{:.*e}", self.decimals, v);
+            return format!("{:.*e}", self.decimals, v).replace('-', "−");
         }
-        let s = format!("{:.*}", self.decimals, v / self.scale);
-        if s.trim_start_matches(['-', '0', '.']).is_empty() {
+        let s = crate::report::format::number(v / self.scale, self.decimals);
+        if s.trim_start_matches(['−', '0', '.', ',']).is_empty() {
             "0".to_string()
         } else {
             format!("{s}{}", self.suffix)
@@ -321,7 +329,7 @@ pub(super) fn fmt_log_value(v: f64) -> String {
     let m = (m * 10.0).round() / 10.0;
     let e = e as i32;
     if !(-3..9).contains(&e) {
-        return format!("{m}e{e}");
+        return format!("{m}e{e}").replace('-', "−");
     }
     let (scaled, suffix) = if e >= 6 {
         (v / 1e6, "M")
@@ -332,7 +340,10 @@ pub(super) fn fmt_log_value(v: f64) -> String {
     };
     let se = scaled.log10().floor() as i32;
     let decimals = (-se).max(0) as usize + usize::from((m - m.round()).abs() > 1e-9);
-    format!("{:.*}{suffix}", decimals, scaled)
+    format!(
+        "{}{suffix}",
+        crate::report::format::number(scaled, decimals)
+    )
 }
 
 /// A padded range around `lo..=hi` (both finite, lo ≤ hi): `frac` of the span on each side;

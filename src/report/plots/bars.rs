@@ -1,7 +1,7 @@
 //! Grouped horizontal bar charts in side-by-side panels ([`draw_bar_panels`]): one row per
 //! category (e.g. a battery bank), one bar per group (e.g. raps and the thesis), a zero line,
 //! the value written at the end of each bar, and one legend strip below. All panels share the
-//! value axis so that they compare at a glance.
+//! value axis so that they compare at a glance; its ticks are written like the bars' labels.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -87,7 +87,7 @@ fn draw_panel<DB: DrawingBackend>(
     value_label: &dyn Fn(f64) -> String,
 ) -> Result<(), PlotError> {
     let n = p.categories.len().max(1);
-    let mut chart = category_chart(area, &p.title, &p.categories, range, x_label)?;
+    let mut chart = category_chart(area, &p.title, &p.categories, range, x_label, value_label)?;
     let groups = p.groups.len().max(1);
     let band = 0.76 / groups as f64;
     for (g, group) in p.groups.iter().enumerate() {
@@ -133,6 +133,7 @@ pub(super) fn category_chart<'a, DB: DrawingBackend>(
     categories: &[String],
     range: (f64, f64),
     x_label: &str,
+    tick_label: &dyn Fn(f64) -> String,
 ) -> Result<ChartContext<'a, DB, Cartesian2d<axes::Tk, axes::Tk>>, PlotError> {
     let n = categories.len().max(1);
     let (w, _) = area.dim_in_pixel();
@@ -142,12 +143,19 @@ pub(super) fn category_chart<'a, DB: DrawingBackend>(
         .max()
         .unwrap_or(20)
         + 14;
+    // Ticks written like the bars' labels (money as `−$5,000`), spaced for their width.
+    let widest = [range.0, range.1]
+        .iter()
+        .map(|&v| axes::text_width(&tick_label(v), LABEL_PX))
+        .max()
+        .unwrap_or(40);
     let x_axis = Axis::linear(
         range.0,
         range.1,
-        tick_target(w.saturating_sub(label_w + 20), 80),
+        tick_target(w.saturating_sub(label_w + 20), (widest + 24).max(80)),
         false,
-    );
+    )
+    .relabel(tick_label);
     let mut y_axis = Axis::bare(0.0, n as f64);
     y_axis.ticks = (0..categories.len())
         .map(|k| (n - 1 - k) as f64 + 0.5)

@@ -196,7 +196,7 @@ pub fn draw_soc_panels<DB: DrawingBackend>(
             .caption(&p.label, (FONT, DESC_PX))
             .margin(6)
             .margin_right(14)
-            .x_label_area_size(38)
+            .x_label_area_size(44)
             .y_label_area_size(50)
             .build_cartesian_2d(x_axis.coord(), y_axis.coord())?;
         let xf = |v: &f64| x_axis.label(*v);

@@ -4,7 +4,8 @@
 //!
 //! - One series is drawn as solid bars, optionally with each bar's count written above it,
 //!   and optional extra bars after the last bin for values that have no place on the axis
-//!   (e.g. a payback that never comes), labelled under the axis (the fleet report).
+//!   (e.g. a payback that never comes), labelled under the axis (the fleet report; a tick
+//!   label that would run into theirs is left out, an empty one is written "0").
 //! - Several series are drawn as translucent bars over each other in the palette's colours
 //!   (e.g. the total saving of a few designs over Monte Carlo scenarios).
 //!
@@ -151,8 +152,22 @@ pub fn draw_histogram<DB: DrawingBackend>(
         min_max(vlines.iter().map(|v| v.1)).map_or((lo, hi), |(a, b)| (lo.min(a), hi.max(b)));
     let bins = o.edges.len() - 1;
     let width = (o.edges[bins] - o.edges[0]) / bins as f64;
-    // Extra bars: one bin width each, after a gap of half a bin.
-    let x_hi = hi + o.extra.len() as f64 * 1.5 * width;
+    // Extra bars: one bin width each, after a gap of half a bin, or further apart when
+    // their labels under the axis need it.
+    let (w, h) = chart_area.dim_in_pixel();
+    let k = o.extra.len() as f64;
+    let need_px = o
+        .extra
+        .iter()
+        .map(|(l, _)| axes::text_width(l, LABEL_PX) as f64 + 10.0)
+        .fold(0.0, f64::max);
+    let plot_px = w.saturating_sub(Y_LABEL_AREA + 30) as f64;
+    let step = if k > 0.0 && plot_px > 2.0 * k * need_px {
+        (1.5 * width).max(need_px * (hi - lo) / (plot_px - k * need_px))
+    } else {
+        1.5 * width
+    };
+    let x_hi = hi + k * step;
     let counts = || o.series.iter().flat_map(|s| s.1.iter());
     let top = counts()
         .chain(o.extra.iter().map(|(_, c)| c))
@@ -160,7 +175,6 @@ pub fn draw_histogram<DB: DrawingBackend>(
         .filter(|c| c.is_finite())
         .fold(0.0, f64::max);
     let y_hi = if top > 0.0 { top * 1.18 } else { 1.0 };
-    let (w, h) = chart_area.dim_in_pixel();
     let x_axis = {
         let mut a = Axis::linear(
             lo,
@@ -183,6 +197,19 @@ pub fn draw_histogram<DB: DrawingBackend>(
         .x_label_area_size(X_LABEL_AREA)
         .y_label_area_size(Y_LABEL_AREA)
         .build_cartesian_2d(x_axis.coord(), y_axis.coord())?;
+    // A tick label that would run into an extra bar's label under the axis is left out.
+    let mut x_axis = x_axis;
+    for k in 0..o.extra.len() {
+        let x = hi + (k + 1) as f64 * step - 0.5 * width;
+        let ex = chart.backend_coord(&(x, 0.0)).0;
+        let ew = axes::text_width(&o.extra[k].0, LABEL_PX) as i32;
+        for (t, l) in x_axis.ticks.iter().zip(x_axis.labels.iter_mut()) {
+            let tx = chart.backend_coord(&(*t, 0.0)).0;
+            if 2 * (tx - ex).abs() < ew + axes::text_width(l, LABEL_PX) as i32 + 8 {
+                l.clear();
+            }
+        }
+    }
     let xf = |v: &f64| x_axis.label(*v);
     let yf = |v: &f64| y_axis.label(*v);
     axes::mesh(&mut chart, o.x_label, o.y_label, &xf, &yf, true)?;
@@ -198,7 +225,7 @@ pub fn draw_histogram<DB: DrawingBackend>(
         }));
     }
     for (k, (label, c)) in o.extra.iter().enumerate() {
-        let x0 = hi + (0.5 + 1.5 * k as f64) * width;
+        let x0 = hi + (k + 1) as f64 * step - width;
         bars.push(Bar {
             x0,
             x1: x0 + width,
@@ -234,6 +261,11 @@ pub fn draw_histogram<DB: DrawingBackend>(
                 let (px, py) = chart.backend_coord(&(0.5 * (b.x0 + b.x1), b.count));
                 text(count_label(b.count), (px, py - 3), VPos::Bottom)?;
             }
+        }
+        if !b.label.is_empty() && o.count_labels && !several && b.count == 0.0 {
+            // An extra bar with nothing in it still says so.
+            let (px, py) = chart.backend_coord(&(0.5 * (b.x0 + b.x1), 0.0));
+            text("0".into(), (px, py - 3), VPos::Bottom)?;
         }
         if !b.label.is_empty() {
             let (px, py) = chart.backend_coord(&(0.5 * (b.x0 + b.x1), 0.0));

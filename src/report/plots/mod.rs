@@ -31,7 +31,9 @@
 //! range, unsorted heat-map axes) or a failure of the drawing backend.
 //!
 //! Text is written as SVG `<text>` elements (plotters is built without a font backend, so
-//! layout uses estimated text sizes); the viewer's `sans-serif` font renders it.
+//! layout uses estimated text sizes); the viewer's `sans-serif` font renders it at the sizes
+//! of [`axes`] (12 px at the least), which [`render`] writes back after plotters' SVG backend
+//! has shrunk them. Numbers in ticks and labels are written by `report::format`.
 
 pub mod axes;
 pub mod bars;
@@ -154,7 +156,27 @@ pub fn render(
         draw(&root)?;
         root.present()?;
     }
-    Ok(buf)
+    Ok(true_font_sizes(&buf))
+}
+
+/// plotters' SVG backend writes every `font-size` as the size asked for / 1.24 (12 px
+/// labels came out 9.7 px); this writes the sizes the layout was made for.
+fn true_font_sizes(svg: &str) -> String {
+    const KEY: &str = "font-size=\"";
+    let mut out = String::with_capacity(svg.len());
+    let mut rest = svg;
+    while let Some(i) = rest.find(KEY) {
+        let (head, tail) = rest.split_at(i + KEY.len());
+        out.push_str(head);
+        let end = tail.find('"').unwrap_or(tail.len());
+        match tail[..end].parse::<f64>() {
+            Ok(v) => out.push_str(&format!("{}", (v * 1.24 * 10.0).round() / 10.0)),
+            Err(_) => out.push_str(&tail[..end]),
+        }
+        rest = &tail[end..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Line chart of several series, legend beside the chart. `hlines` are dashed horizontal
@@ -421,12 +443,26 @@ mod tests {
         let f = TickFormat::new(1.0, 0.25);
         assert_eq!(f.format(0.75), "0.75");
         let f = TickFormat::new(0.0001, 0.00002);
-        assert_eq!(f.format(0.00004), "4.0e-5");
+        assert_eq!(f.format(0.00004), "4.0e−5");
+        let f = TickFormat::new(5000.0, 2500.0);
+        assert_eq!(f.format(-5000.0), "−5,000");
+        assert_eq!(f.format(-0.0), "0");
         assert_eq!(fmt_log_value(100.0), "100");
         assert_eq!(fmt_log_value(0.02), "0.02");
         assert_eq!(fmt_log_value(50_000.0), "50k");
         assert_eq!(fmt_log_value(1e9), "1e9");
         assert_eq!(nice_step(10.0, 5, false), 2.0);
         assert_eq!(nice_step(6.0, 5, true), 1.0);
+    }
+
+    #[test]
+    fn text_is_written_at_the_size_laid_out() {
+        use plotters::prelude::*;
+        let svg = super::render(super::Size::new(300, 200), |a| {
+            a.draw(&Text::new("x", (10, 10), ("sans-serif", 12)))?;
+            Ok(())
+        })
+        .unwrap();
+        assert!(svg.contains("font-size=\"12\""), "{svg}");
     }
 }

@@ -10,7 +10,8 @@
 //! from the top in the order of their `rank` (a flow passing through takes its target's rank),
 //! with a gap for the label above each node; at a node, bands leave and arrive in the order
 //! of the entries they come from and go to, so bands cross only where the ranks make them.
-//! Flows below `min_value` are left out, and with them nodes that have no flow left.
+//! Flows below `min_value` are left out, and with them nodes that have no flow left. A
+//! label that would cover another goes to the node's right edge, or up with a leader line.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -419,9 +420,23 @@ fn draw_panel<DB: DrawingBackend>(
             y = y1;
         }
     }
-    // Nodes and their labels.
-    for (i, &y) in y_node.iter().enumerate() {
+    // Nodes, then their labels: sinks to their right; any other node's above it, or, where
+    // that would cover a label already placed, ending at the node's right edge, or raised
+    // with a leader line down to the node.
+    let mut order: Vec<usize> = (0..p.nodes.len())
+        .filter(|&i| l.column[i].is_some())
+        .collect();
+    order.sort_by_key(|&i| l.column[i] != Some(l.columns - 1));
+    let mut placed: Vec<[i32; 4]> = Vec::new();
+    let overlaps = |b: &[i32; 4], placed: &[[i32; 4]]| {
+        placed
+            .iter()
+            .any(|q| b[0] < q[2] && q[0] < b[2] && b[1] < q[3] && q[1] < b[3])
+    };
+    let lh = LABEL_PX as i32 + 2;
+    for &i in &order {
         let Some(c) = l.column[i] else { continue };
+        let y = y_node[i];
         let x = x_of(c);
         let h = (l.value[i] * scale).max(1.0);
         area.draw(&Rectangle::new(
@@ -432,20 +447,45 @@ fn draw_panel<DB: DrawingBackend>(
             p.nodes[i].kind.colour().filled(),
         ))?;
         let text = node_text(p, l, i, value_label);
+        let tw = text_width(&text, LABEL_PX) as i32;
         if c == l.columns - 1 {
             let font = (FONT, LABEL_PX)
                 .into_font()
                 .color(&BLACK)
                 .pos(Pos::new(HPos::Left, VPos::Center));
             let at = ((x + NODE_W + 5.0) as i32, (y + 0.5 * h) as i32);
+            placed.push([at.0, at.1 - lh / 2, at.0 + tw, at.1 + lh / 2]);
             area.draw(&Text::new(text, at, font))?;
-        } else {
-            let font = (FONT, LABEL_PX)
-                .into_font()
-                .color(&BLACK)
-                .pos(Pos::new(HPos::Left, VPos::Bottom));
-            area.draw(&Text::new(text, (x as i32, (y - 3.0) as i32), font))?;
+            continue;
         }
+        let (xl, xr, yb) = (x as i32, (x + NODE_W) as i32, (y - 3.0) as i32);
+        let candidates = [
+            ([xl, yb - lh, xl + tw, yb], HPos::Left, 0),
+            ([xr - tw, yb - lh, xr, yb], HPos::Right, 0),
+            ([xl, yb - 2 * lh, xl + tw, yb - lh], HPos::Left, lh),
+            ([xl, yb - 3 * lh, xl + tw, yb - 2 * lh], HPos::Left, 2 * lh),
+        ];
+        let (bx, anchor, raise) = candidates
+            .iter()
+            .find(|(b, _, _)| !overlaps(b, &placed) && b[0] >= 0)
+            .unwrap_or(&candidates[0]);
+        placed.push(*bx);
+        if *raise > 0 {
+            area.draw(&PathElement::new(
+                vec![(xl + 2, yb - raise + 1), (xl + 2, y as i32)],
+                RGBColor(90, 90, 90).stroke_width(1),
+            ))?;
+        }
+        let font = (FONT, LABEL_PX)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(*anchor, VPos::Bottom));
+        let at_x = if matches!(anchor, HPos::Right) {
+            xr
+        } else {
+            xl + if *raise > 0 { 5 } else { 0 }
+        };
+        area.draw(&Text::new(text, (at_x, yb - raise), font))?;
     }
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! Scatter plots ([`Scatter`], drawn by [`draw_scatter`]): points in groups (a colour and a
 //! legend entry each, in a strip below the chart), markers sized by a weight (e.g. the vehicles a fleet entry stands
-//! for), an optional label beside each point, and a dashed zero line when the y range
+//! for), an optional label beside each point (below or above it where that is taken, left
+//! out where all three are), and a dashed zero line when the y range
 //! crosses zero.
 
 use plotters::coord::Shift;
@@ -174,6 +175,10 @@ pub fn draw_scatter<DB: DrawingBackend>(
     }
     let (pw, _) = chart.plotting_area().dim_in_pixel();
     let (bx, by) = chart_area.get_base_pixel();
+    // Labels right of their point (left near the right edge), else below or above it; a
+    // label that would cover one already written is left out (the table names every entry).
+    let mut placed: Vec<[i32; 4]> = Vec::new();
+    let lh = LABEL_PX as i32 + 2;
     for p in &pts {
         if p.label.is_empty() {
             continue;
@@ -187,10 +192,25 @@ pub fn draw_scatter<DB: DrawingBackend>(
         } else {
             px + r + 4
         };
+        let top = py - lh / 2;
+        let candidates = [
+            [x, top, x + tw, top + lh],
+            [px - tw / 2, py + r + 2, px + tw / 2, py + r + 2 + lh],
+            [px - tw / 2, py - r - 2 - lh, px + tw / 2, py - r - 2],
+        ];
+        let free = |b: &[i32; 4]| {
+            !placed
+                .iter()
+                .any(|q| b[0] < q[2] && q[0] < b[2] && b[1] < q[3] && q[1] < b[3])
+        };
+        let Some(b) = candidates.iter().find(|b| free(b)) else {
+            continue;
+        };
+        placed.push(*b);
         let font = (FONT, LABEL_PX).into_font().color(&RGBColor(50, 50, 50));
         chart_area.draw(&Text::new(
             p.label.clone(),
-            (x - bx, py - by - LABEL_PX as i32 / 2),
+            (b[0] - bx, b[1] - by + 1),
             font,
         ))?;
     }

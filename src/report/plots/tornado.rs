@@ -1,8 +1,8 @@
 //! Tornado charts ([`Tornado`], drawn by [`draw_tornado`]): one-at-a-time sensitivities as
 //! horizontal bars from a nominal output to the output with one input at its low value and at
 //! its high value, the widest swing on top, each input named on the left and its low and high
-//! values written at the bar ends (the shorter bar's inside the longer one when both lie on one
-//! side, or beside the nominal on the free side where it does not fit); the nominal is a
+//! values written at the bar ends (the shorter bar's, when both lie on one side, beside the
+//! nominal on the free side: never on a bar); the nominal is a
 //! vertical line, and the legend a strip below the chart.
 
 use plotters::coord::Shift;
@@ -137,15 +137,10 @@ pub fn draw_tornado<DB: DrawingBackend>(
         let outer = ends[0].0;
         for (k, (v, _, text)) in ends.iter().enumerate().filter(|e| e.1.0.is_finite()) {
             let mut right = *v >= o.nominal;
-            // The shorter bar's value goes inside the longer bar on the same side when it
-            // fits there, else beside the nominal line on the free side.
+            // The shorter bar's value, on the same side as the longer one, goes beside the
+            // nominal line on the free side: never on a bar.
             if k == 1 && right == (outer >= o.nominal) && outer.is_finite() {
-                let room = (chart.backend_coord(&(outer, 0.0)).0
-                    - chart.backend_coord(&(*v, 0.0)).0)
-                    .abs();
-                if room < text_width(text, LABEL_PX) as i32 + 12 {
-                    right = !right;
-                }
+                right = !right;
             }
             let at = if right == (*v >= o.nominal) {
                 *v

@@ -32,7 +32,8 @@ pub struct XyPlot<'a> {
     /// The y range exactly (lines outside it are clipped), or `None` for the data's range
     /// with 5 % padding (whole decades on a log axis).
     pub y_range: Option<(f64, f64)>,
-    /// Circle markers on every point and integer x ticks (e.g. J against the bank count).
+    /// Circle markers on every point and integer x ticks (e.g. J against the bank count); x
+    /// on a log axis (ticks at 1, 2, 3, 5, 10, …) when the counts span 8× or more.
     pub markers: bool,
 }
 
@@ -61,10 +62,28 @@ pub fn draw_xy<DB: DrawingBackend>(
                 .collect()
         })
         .collect();
+    // Counts over a wide range (J against 1 to 61 banks) go on a log x axis, so that the
+    // optima at a few banks do not crowd into a corner.
+    let x_log = o.markers
+        && matches!(min_max(plotted.iter().flatten().flatten().map(|p| p.0)),
+            Some((lo, hi)) if lo >= 1.0 && hi / lo >= 8.0);
+    let plotted: Vec<Vec<Option<(f64, f64)>>> = if x_log {
+        plotted
+            .into_iter()
+            .map(|s| {
+                s.into_iter()
+                    .map(|p| p.map(|(x, y)| (x.log10(), y)))
+                    .collect()
+            })
+            .collect()
+    } else {
+        plotted
+    };
     let hlines: Vec<Option<f64>> = o.hlines.iter().map(|(_, y)| ty(*y)).collect();
     let all = || plotted.iter().flatten().flatten();
 
     let x_range = match min_max(all().map(|p| p.0)) {
+        Some((lo, hi)) if x_log => (lo - 0.04 * (hi - lo), hi + 0.04 * (hi - lo)),
         Some((lo, hi)) if o.markers => {
             let pad = (0.04 * (hi - lo)).max(0.5);
             (lo - pad, hi + pad)
@@ -133,7 +152,16 @@ pub fn draw_xy<DB: DrawingBackend>(
     let (w, h) = chart_area.dim_in_pixel();
     let plot_w = w.saturating_sub(Y_LABEL_AREA + 20);
     let plot_h = h.saturating_sub(X_LABEL_AREA + 20);
-    let x_axis = Axis::linear(x_range.0, x_range.1, tick_target(plot_w, 90), o.markers);
+    let x_axis = if x_log {
+        log_count_axis(x_range)
+    } else {
+        Axis::linear(x_range.0, x_range.1, tick_target(plot_w, 90), o.markers)
+    };
+    let x_desc = if x_log {
+        format!("{} (log scale)", o.x_label)
+    } else {
+        o.x_label.to_string()
+    };
     let mut builder = ChartBuilder::on(&chart_area);
     builder
         .margin(10)
@@ -152,15 +180,33 @@ pub fn draw_xy<DB: DrawingBackend>(
         let (lo, hi) = (10f64.powf(y_range.0), 10f64.powf(y_range.1));
         let mut chart = builder.build_cartesian_2d(x_axis.coord(), (lo..hi).log_scale())?;
         let yf = |v: &f64| fmt_log_value(*v);
-        axes::mesh(&mut chart, o.x_label, o.y_label, &xf, &yf, true)?;
+        axes::mesh(&mut chart, &x_desc, o.y_label, &xf, &yf, true)?;
         draw_data(&mut chart, &parts, &|y| 10f64.powf(y))
     } else {
         let y_axis = Axis::linear(y_range.0, y_range.1, tick_target(plot_h, 45), false);
         let mut chart = builder.build_cartesian_2d(x_axis.coord(), y_axis.coord())?;
         let yf = |v: &f64| y_axis.label(*v);
-        axes::mesh(&mut chart, o.x_label, o.y_label, &xf, &yf, true)?;
+        axes::mesh(&mut chart, &x_desc, o.y_label, &xf, &yf, true)?;
         draw_data(&mut chart, &parts, &|y| y)
     }
+}
+
+/// A log10 x axis (in plot space, `log10(count)`) over `range` with ticks at the counts 1,
+/// 2, 3, 5, 10, 20, 30, 50, … it holds.
+fn log_count_axis(range: (f64, f64)) -> Axis {
+    let mut a = Axis::bare(range.0, range.1);
+    for e in 0..7 {
+        for m in [1.0, 2.0, 3.0, 5.0] {
+            let n: f64 = m * 10f64.powi(e);
+            let x = n.log10();
+            if x >= range.0 && x <= range.1 {
+                a.ticks.push(x);
+                a.labels.push(crate::report::format::number(n, 0));
+            }
+        }
+    }
+    a.minor = a.ticks.clone();
+    a
 }
 
 /// What [`draw_data`] needs, in plot space.
