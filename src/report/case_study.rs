@@ -116,10 +116,10 @@ pub fn blocks(s: &Study, generated: &str) -> Result<Vec<Block>> {
         "For each drive day and each battery bank, the design (bank count, SOC_low, SOC_high) \
 with the lowest {:.0}-year cost J found by a genetic algorithm (GA) and by simulated annealing \
 (SA), checked against the exhaustive optimum of a grid with {} SOC steps (bank counts from the \
-minimum that carries the service load up to what ${:.0} of batteries buys).{}",
+minimum that carries the service load up to what {} of batteries buys).{}",
         s.params.economics.years,
         s.config.soc_step,
-        s.config.battery_budget,
+        crate::report::format::usd(s.config.battery_budget),
         if any_thesis {
             " This reproduces chapter 4 of the thesis; its values are shown beside ours with the \
 relative difference Δ."

@@ -207,7 +207,7 @@ table{border-collapse:collapse;margin:1em 0;font-size:0.85em}
 th,td{border:1px solid #ccc;padding:0.25em 0.5em}th{background:#f2f2f2;vertical-align:bottom}
 td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}th.h{text-align:right}
 td:first-child{white-space:nowrap}
-.tables{display:flex;flex-wrap:wrap;gap:0 1.2em;align-items:flex-start}.tables>div{flex:1 1 540px;min-width:0}.tables p{margin:0.6em 0 0}
+.tables{display:flex;flex-wrap:wrap;gap:0 1.2em;align-items:flex-start}.tables>div{flex:1 1 540px}.tables p{margin:0.6em 0 0}
 tr.sub td{color:#555;background:#fafafa}
 blockquote{color:#555;border-left:4px solid #ddd;margin:1em 0;padding:0.2em 1em}
 .callout{border:2px solid #1f77b4;border-radius:6px;background:#f3f8fc;padding:0.4em 1.2em;margin:1em 0}

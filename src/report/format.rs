@@ -2,9 +2,9 @@
 //! ([`usd`], [`usd_signed`], [`per_l`]), plus the day names.
 //!
 //! One number format everywhere, figures included ([`number`], [`signed`], [`grouped`]):
-//! the real minus sign U+2212 (never "−0"), thousands separators from 10,000 up in prose and
-//! figures ([`grouped`] also below), half away from zero rounding at the decimals asked for
-//! (Rust's `{:.N}`), and no zero-width or other invisible characters. Figure ticks and
+//! the real minus sign U+2212 (never "−0"), thousands separators, Rust's `{:.N}` rounding at
+//! the decimals asked for (to nearest, ties to even on the binary value), and no zero-width
+//! or other invisible characters. Figure ticks and
 //! value labels call these functions, so an axis reads like its bars.
 
 use crate::sim::Evaluation;

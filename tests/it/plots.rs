@@ -407,7 +407,7 @@ fn heat_map_renders_cells_colour_bar_and_marker() {
     );
     // The colour bar shows the min and the max.
     let t = texts(&svg);
-    assert!(t.iter().any(|s| s == "30000"), "min label in {t:?}");
+    assert!(t.iter().any(|s| s == "30,000"), "min label in {t:?}");
 }
 
 #[test]

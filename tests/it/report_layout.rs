@@ -1,5 +1,5 @@
 //! A report as a reader sees it at two page widths, 1000 and 1400 px, in headless Chromium:
-//! nothing wider than the page, no SVG text box overlapping another (the boxes are read in
+//! nothing wider than the page (its body), no SVG text box overlapping another (the boxes are read in
 //! the DOM with `getBoundingClientRect`), and at 1000 px no figure text under 12 px. A
 //! full-page screenshot at each width is kept (in `RAPS_SHOT_DIR` when set, else beside the
 //! report) for a person to look at. Used by the case-study, fleet and uncertainty tests.
@@ -14,11 +14,12 @@ pub const WIDTHS: [u32; 2] = [1000, 1400];
 const PROBE: &str = r#"<script>
 (() => {
 const W = document.documentElement.clientWidth;
+const R = Math.min(W, document.body.getBoundingClientRect().right);
 const r = {width: W, height: document.documentElement.scrollHeight,
   overflows: document.documentElement.scrollWidth > W + 1, wide: [], overlaps: [], small: [], texts: 0};
 for (const el of document.body.querySelectorAll('*')) {
   const b = el.getBoundingClientRect();
-  if (b.width > 0 && b.right > W + 1 && r.wide.length < 10) {
+  if (b.width > 0 && b.right > R + 1 && r.wide.length < 10) {
     r.wide.push([el.tagName, (el.textContent || '').slice(0, 50), Math.round(b.right)]);
   }
 }

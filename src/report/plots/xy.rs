@@ -33,7 +33,7 @@ pub struct XyPlot<'a> {
     /// with 5 % padding (whole decades on a log axis).
     pub y_range: Option<(f64, f64)>,
     /// Circle markers on every point and integer x ticks (e.g. J against the bank count); x
-    /// on a log axis (ticks at 1, 2, 3, 5, 10, …) when the counts span 8× or more.
+    /// on a log axis (ticks at 1, 2, 3, 5, 10, …) when the counts span 16× or more.
     pub markers: bool,
 }
 
@@ -66,7 +66,7 @@ pub fn draw_xy<DB: DrawingBackend>(
     // optima at a few banks do not crowd into a corner.
     let x_log = o.markers
         && matches!(min_max(plotted.iter().flatten().flatten().map(|p| p.0)),
-            Some((lo, hi)) if lo >= 1.0 && hi / lo >= 8.0);
+            Some((lo, hi)) if lo >= 1.0 && hi / lo >= 16.0);
     let plotted: Vec<Vec<Option<(f64, f64)>>> = if x_log {
         plotted
             .into_iter()
@@ -179,7 +179,18 @@ pub fn draw_xy<DB: DrawingBackend>(
     if log {
         let (lo, hi) = (10f64.powf(y_range.0), 10f64.powf(y_range.1));
         let mut chart = builder.build_cartesian_2d(x_axis.coord(), (lo..hi).log_scale())?;
-        let yf = |v: &f64| fmt_log_value(*v);
+        // plotters may give a decade twice (a hair apart): its label is written once.
+        let seen = std::cell::RefCell::new(Vec::<String>::new());
+        let yf = |v: &f64| {
+            let l = fmt_log_value(*v);
+            let mut seen = seen.borrow_mut();
+            if seen.contains(&l) {
+                String::new()
+            } else {
+                seen.push(l.clone());
+                l
+            }
+        };
         axes::mesh(&mut chart, &x_desc, o.y_label, &xf, &yf, true)?;
         draw_data(&mut chart, &parts, &|y| 10f64.powf(y))
     } else {
