@@ -113,7 +113,7 @@ pub fn presets(a: &PresetsArgs) -> Result<()> {
             b.nominal_v,
             b.capacity_ah,
             b.mass_kg,
-            b.price_usd,
+            b.price_money,
             b.dod_max,
             b.checked_min_banks(1100.0)
                 .map_or("—".to_string(), |n| n.to_string())

@@ -72,8 +72,9 @@ pub struct ModelArgs {
     /// Battery catalogue file, TOML or JSON (default: the six shipped banks).
     #[arg(long, id = "banks_file", value_name = "FILE")]
     pub banks: Option<String>,
-    /// Economics file, TOML or JSON (default: thesis prices).
-    #[arg(long, value_name = "FILE")]
+    /// Economics preset (thesis_ontario_2016, us_2025, canada_2025) or file, TOML or JSON
+    /// (default: thesis_ontario_2016, the thesis' CAD-2016 prices).
+    #[arg(long, value_name = "NAME|FILE")]
     pub economics: Option<String>,
     /// Override one parameter, e.g. `vehicle.body.cargo_mass_kg=500` (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
@@ -81,11 +82,11 @@ pub struct ModelArgs {
     /// Service load: shipped name, `none`, a periodic TOML or a per-second CSV.
     #[arg(long, default_value = "reefer_1100w", value_name = "NAME|FILE")]
     pub service: String,
-    /// Fuel price, $/L (shorthand for --set economics.fuel_price_per_l=…).
-    #[arg(long, value_name = "USD", allow_negative_numbers = true)]
+    /// Fuel price, money/L in the economics' currency (shorthand for --set economics.fuel_price_per_l=…).
+    #[arg(long, value_name = "PRICE", allow_negative_numbers = true)]
     pub fuel_price: Option<f64>,
-    /// Electricity price, $/kWh (shorthand for --set economics.electricity_price_per_kwh=…).
-    #[arg(long, value_name = "USD", allow_negative_numbers = true)]
+    /// Electricity price, money/kWh in the economics' currency (shorthand for --set economics.electricity_price_per_kwh=…).
+    #[arg(long, value_name = "PRICE", allow_negative_numbers = true)]
     pub electricity_price: Option<f64>,
 }
 

@@ -59,7 +59,11 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     }
 
     if a.json {
+        let econ = &case.params.economics;
         let out = json!({
+            "currency": econ.money(),
+            "discount_rate": econ.discount_rate,
+            "fuel_escalation": econ.fuel_escalation,
             "cycle": {
                 "name": case.cycle.name,
                 "source": case.cycle.source,
@@ -74,7 +78,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
                 "idle_s": case.conventional.idle_s,
                 "overload_steps": case.conventional.overload_steps,
                 "service_kwh": case.conventional.service_j / 3.6e6,
-                "fuel_cost_horizon": case.conventional.fuel_l * case.params.economics.fuel_price_per_l * case.params.economics.horizon_days(),
+                "fuel_cost_horizon_money": case.conventional.fuel_l * case.params.economics.fuel_price_per_l * case.params.economics.horizon_days(),
                 "ledger": ledger_json(&case.conventional.ledger),
             },
             "raps": eval.map(|e| {
@@ -182,6 +186,7 @@ fn ledger_table(conv: &Ledger, raps: Option<&Ledger>) -> String {
 /// One evaluation as JSON, with the design named.
 pub fn evaluation_json(case: &Case, e: &Evaluation) -> serde_json::Value {
     let mut v = serde_json::to_value(e).unwrap_or_default();
+    v["currency"] = json!(case.params.economics.money());
     v["design_label"] = json!(e.design.label(&case.params.banks));
     v["bank_name"] = json!(case.params.banks.bank[e.design.bank].name);
     v["flag_names"] = json!(sim::flag::names(e.flags));
@@ -297,8 +302,9 @@ fn table(case: &Case, e: Option<&Evaluation>) -> String {
         );
     }
     let years = econ.years;
+    let sym = econ.money().symbol();
     row(
-        &format!("fuel cost, {years} y [$]"),
+        &format!("fuel cost, {years} y [{sym}]"),
         format!(
             "{:.0}",
             c.fuel_l * econ.fuel_price_per_l * econ.horizon_days()
@@ -307,31 +313,52 @@ fn table(case: &Case, e: Option<&Evaluation>) -> String {
     );
     if e.is_some() {
         row(
-            "initial cost [$]",
+            &format!("initial cost [{sym}]"),
             String::new(),
             r(&|e| format!("{:.1}", e.costs.initial)),
         );
         row(
-            &format!("plug-in cost, {years} y [$]"),
+            &format!("plug-in cost, {years} y [{sym}]"),
             String::new(),
             r(&|e| format!("{:.1}", e.costs.plug_in)),
         );
         if econ.battery_replacement {
             row(
-                &format!("battery replacements, {years} y [$]"),
+                &format!("battery replacements, {years} y [{sym}]"),
                 String::new(),
                 r(&|e| format!("{:.1}", e.costs.replacement)),
             );
         }
         row(
-            "fuel saving [$]",
+            &format!("fuel saving [{sym}]"),
             String::new(),
             r(&|e| format!("{:.0}", e.costs.fuel_saving)),
         );
         row(
-            "total saving [$]",
+            &format!("total saving [{sym}]"),
             String::new(),
             r(&|e| format!("{:.1}", e.costs.total_saving)),
+        );
+        row(
+            &format!("NPV at {} % real [{sym}]", 100.0 * econ.discount_rate),
+            String::new(),
+            r(&|e| format!("{:.1}", e.costs.npv)),
+        );
+        row(
+            "IRR [%/year]",
+            String::new(),
+            r(&|e| {
+                if e.costs.irr.is_finite() {
+                    format!("{:.1}", 100.0 * e.costs.irr)
+                } else {
+                    "none".into()
+                }
+            }),
+        );
+        row(
+            "discounted payback [years]",
+            String::new(),
+            r(&|e| format!("{:.3}", e.costs.discounted_payback_years)),
         );
         row(
             "payback [years]",
@@ -344,7 +371,7 @@ fn table(case: &Case, e: Option<&Evaluation>) -> String {
             r(&|e| format!("{:.3}", e.costs.net_payback_years)),
         );
         row(
-            "objective J [$]",
+            &format!("objective J [{sym}]"),
             String::new(),
             r(&|e| {
                 if e.feasible {
@@ -356,11 +383,12 @@ fn table(case: &Case, e: Option<&Evaluation>) -> String {
         );
     }
     let mut s = format!(
-        "cycle {} ({:.0} s, {:.1} km), service load {}\n",
+        "cycle {} ({:.0} s, {:.1} km), service load {}, prices in {}\n",
         case.cycle.name,
         case.cycle.duration_s(),
         case.cycle.distance_km(),
-        case.service.name
+        case.service.name,
+        econ.money()
     );
     let title = e
         .map(|e| e.design.label(&case.params.banks))

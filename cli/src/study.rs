@@ -123,7 +123,7 @@ fn preflight(a: &StudyArgs) -> Result<(Params, ServiceLoad, StudyConfig, OutputL
     let request = GridRequest {
         banks: cfg.banks.clone(),
         soc_step: cfg.soc_step,
-        battery_budget_usd: cfg.battery_budget,
+        battery_budget_money: cfg.battery_budget,
         ..GridRequest::default()
     };
     for name in &cfg.cycles {

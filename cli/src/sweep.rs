@@ -96,7 +96,7 @@ pub fn grid_request(a: &SweepArgs) -> GridRequest {
         soc_low_max: a.soc_low_max,
         soc_high_max: a.soc_high_max,
         banks_max: a.banks_max,
-        battery_budget_usd: a.battery_budget,
+        battery_budget_money: a.battery_budget,
     }
 }
 

@@ -79,7 +79,7 @@ pub fn run(a: &UncertaintyArgs) -> Result<()> {
     let grid = |step: f64| GridRequest {
         soc_step: step,
         banks_max: a.banks_max,
-        battery_budget_usd: a.battery_budget,
+        battery_budget_money: a.battery_budget,
         ..GridRequest::default()
     };
     let designs = if !a.designs.is_empty() {
@@ -125,6 +125,7 @@ pub fn run(a: &UncertaintyArgs) -> Result<()> {
         service: a.model.service()?,
         dists,
         designs,
+        optimum_grid: grid(a.grid_step.unwrap_or(a.optima_step)),
         mc: McConfig {
             scenarios: a.scenarios,
             seed: a.seed,
@@ -155,10 +156,10 @@ pub fn run(a: &UncertaintyArgs) -> Result<()> {
             println!(
                 "{:<32} {:>12.0} {:>12.0} {:>12.0} {:>12.0} {:>8.1}% {:>7.1}%  {role}",
                 d.design,
-                d.nominal_total_saving_usd,
-                d.mean_total_saving_usd,
-                d.quantiles_total_saving_usd[1],
-                d.cvar_total_saving_usd,
+                d.nominal_total_saving_money,
+                d.mean_total_saving_money,
+                d.quantiles_total_saving_money[1],
+                d.cvar_total_saving_money,
                 100.0 * d.p_payback_within_horizon,
                 100.0 * d.p_feasible
             );
@@ -167,7 +168,7 @@ pub fn run(a: &UncertaintyArgs) -> Result<()> {
         for s in &an.sensitivities {
             println!(
                 "  {:<40} {:>10.0} → {:>10.0}  (swing {:.0})",
-                s.label, s.saving_at_low_usd, s.saving_at_high_usd, s.swing_usd
+                s.label, s.saving_at_low_money, s.saving_at_high_money, s.swing_money
             );
         }
         let b = &an.break_even;

@@ -1,12 +1,16 @@
 //! Fleet economics: fuel prices and CO₂ per fuel, electricity, horizon and the capital budget
 //! (the `[economics]` table of a fleet manifest), and the per-vehicle [`Economics`] they give.
+//! The table's `preset` names the economics everything else comes from: a shipped preset
+//! (`thesis_ontario_2016`, the default; `us_2025`; `canada_2025`) or an economics file
+//! relative to the manifest; the table's own keys then override it.
 
 use super::{Fuel, key_line};
 use crate::econ::Economics;
 use crate::error::InputError;
-use crate::params::ECONOMICS;
+use crate::params::{ECONOMICS_PRESETS, source, validate};
 use serde::Deserialize;
 use std::collections::BTreeMap;
+use std::path::Path;
 use toml::Spanned;
 
 #[derive(Deserialize)]
@@ -19,12 +23,14 @@ pub(crate) enum PerFuel {
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct EconomicsEntry {
+    preset: Option<String>,
     fuel_price_per_l: Option<PerFuel>,
     co2_kg_per_l: Option<PerFuel>,
     electricity_price_per_kwh: Option<f64>,
     days_per_year: Option<f64>,
     years: Option<f64>,
-    capital_budget_usd: Option<f64>,
+    #[serde(alias = "capital_budget_usd")]
+    capital_budget_money: Option<f64>,
 }
 
 /// Fleet prices and horizon.
@@ -35,9 +41,12 @@ pub struct FleetEconomics {
     pub electricity_price_per_kwh: f64,
     pub days_per_year: f64,
     pub years: f64,
-    pub capital_budget_usd: Option<f64>,
-    /// The shipped economics the rest comes from (tax, charger, penalty).
+    pub capital_budget_money: Option<f64>,
+    /// The economics preset or file the rest comes from (currency, tax, charger, penalty,
+    /// time value).
     pub base: Economics,
+    /// Its name or file, as the manifest gives it (`thesis_ontario_2016` by default).
+    pub base_name: String,
 }
 
 impl FleetEconomics {
@@ -100,18 +109,41 @@ fn per_fuel(
     Ok(out)
 }
 
+/// The economics preset `name`, or the economics file `name` relative to `dir`.
+fn base_economics(name: &str, dir: &Path) -> Result<Economics, InputError> {
+    let arg = if ECONOMICS_PRESETS.iter().any(|(n, _)| *n == name) {
+        name.to_string()
+    } else {
+        dir.join(name).display().to_string()
+    };
+    let src = source::open(Some(&arg), ECONOMICS_PRESETS, "economics")?;
+    let value = source::read::<Economics>(&src, "economics")?;
+    let e: Economics = value
+        .try_into()
+        .map_err(|e: toml::de::Error| InputError::file(&src.label, e.message()))?;
+    validate::economics(&e).map_err(|v| InputError::file(&src.label, v.to_string()))?;
+    Ok(e)
+}
+
 pub(crate) fn economics(
     file: &str,
     text: &str,
+    dir: &Path,
     e: Option<&Spanned<EconomicsEntry>>,
 ) -> Result<FleetEconomics, InputError> {
-    let base: Economics = toml::from_str(ECONOMICS).expect("embedded economics parse");
     let empty = EconomicsEntry::default();
     let (entry, span) = match e {
         Some(s) => (s.get_ref(), s.span()),
         None => (&empty, 0..0),
     };
     let line = |k: &str| key_line(text, span.clone(), k);
+    let base_name = entry
+        .preset
+        .clone()
+        .unwrap_or_else(|| ECONOMICS_PRESETS[0].0.to_string());
+    let base = base_economics(&base_name, dir).map_err(|err| {
+        InputError::field(file, line("preset"), "economics.preset", err.to_string())
+    })?;
     let num = |k: &str,
                v: Option<f64>,
                default: f64,
@@ -138,7 +170,10 @@ pub(crate) fn economics(
         line("fuel_price_per_l"),
         "economics.fuel_price_per_l",
         entry.fuel_price_per_l.as_ref(),
-        |_| base.fuel_price_per_l,
+        |f| match f {
+            Fuel::Diesel => base.diesel_price_per_l.unwrap_or(base.fuel_price_per_l),
+            _ => base.fuel_price_per_l,
+        },
         (0.0, 100.0),
     )?;
     let co2_kg_per_l = per_fuel(
@@ -155,9 +190,9 @@ pub(crate) fn economics(
         },
         (0.0, 10.0),
     )?;
-    let capital_budget_usd = match entry.capital_budget_usd {
+    let capital_budget_money = match entry.capital_budget_money {
         None => None,
-        Some(b) => Some(num("capital_budget_usd", Some(b), 0.0, 0.0, 1e12, true)?),
+        Some(b) => Some(num("capital_budget_money", Some(b), 0.0, 0.0, 1e12, true)?),
     };
     Ok(FleetEconomics {
         fuel_price_per_l,
@@ -179,7 +214,8 @@ pub(crate) fn economics(
             true,
         )?,
         years: num("years", entry.years, base.years, 0.0, 50.0, true)?,
-        capital_budget_usd,
+        capital_budget_money,
         base,
+        base_name,
     })
 }

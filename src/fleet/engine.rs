@@ -28,18 +28,18 @@ use std::time::Instant;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Outcome {
     /// J without the infeasibility penalty: fuel + plug-in + initial (+ replacements), $.
-    pub cost_usd: f64,
+    pub cost_money: f64,
     /// J as the optimisers see it (with the penalty when infeasible), $.
-    pub objective_usd: f64,
+    pub objective_money: f64,
     pub feasible: bool,
     /// [`crate::sim::flag`] bits.
     pub flags: u32,
     pub fuel_l_per_day: f64,
     pub conventional_fuel_l_per_day: f64,
     pub plug_in_kwh_per_day: f64,
-    pub initial_cost_usd: f64,
+    pub initial_cost_money: f64,
     /// Battery replacements priced into J (0 unless `economics.battery_replacement`), $.
-    pub replacement_cost_usd: f64,
+    pub replacement_cost_money: f64,
 }
 
 impl Outcome {
@@ -47,15 +47,15 @@ impl Outcome {
         let c = &e.costs;
         Outcome {
             // The order of econ::costs, so that a feasible design's cost is its J exactly.
-            cost_usd: c.fuel + c.plug_in + (c.initial + c.replacement),
-            objective_usd: c.objective,
+            cost_money: c.fuel + c.plug_in + (c.initial + c.replacement),
+            objective_money: c.objective,
             feasible: e.feasible,
             flags: e.flags,
             fuel_l_per_day: e.fuel_l_per_day,
             conventional_fuel_l_per_day: e.conventional_fuel_l_per_day,
             plug_in_kwh_per_day: e.plug_in_kwh,
-            initial_cost_usd: c.initial,
-            replacement_cost_usd: c.replacement,
+            initial_cost_money: c.initial,
+            replacement_cost_money: c.replacement,
         }
     }
 }

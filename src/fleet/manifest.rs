@@ -8,12 +8,13 @@
 //! generators_file = "gens.toml"          # optional: a generator catalogue replacing the embedded one
 //!
 //! [economics]                            # optional; every key optional
+//! preset = "canada_2025"                 # economics preset or file (relative to this file); default thesis_ontario_2016
 //! fuel_price_per_l = { gasoline = 1.50, diesel = 1.65 }   # or one number for every fuel (1.5)
 //! co2_kg_per_l = { gasoline = 2.31, diesel = 2.69 }       # or one number
 //! electricity_price_per_kwh = 0.14       # $/kWh (0.14)
 //! days_per_year = 260                    # (260)
 //! years = 5                              # horizon (5)
-//! capital_budget_usd = 60000             # optional: the whole fleet's RAPS budget
+//! capital_budget_money = 60000             # optional: the whole fleet's RAPS budget
 //!
 //! [log]                                  # optional: cleaning options of every log (cycle::log::LogOptions)
 //! gap_s = 60
@@ -151,7 +152,7 @@ impl Fleet {
             None => GeneratorCatalogue::embedded(),
             Some(g) => GeneratorCatalogue::load(Some(&base.join(g.get_ref())))?,
         };
-        let economics = economics(file, text, m.economics.as_ref())?;
+        let economics = economics(file, text, base, m.economics.as_ref())?;
         let log = match &m.log {
             None => LogOptions::default(),
             Some(l) => {

@@ -31,7 +31,7 @@ pub struct VehicleSurvey {
     pub conventional_fuel_l: f64,
     /// Σ over days of the conventional van's fuel cost over the horizon, $ (each day's as if
     /// every day of the horizon were like it, as in J).
-    pub conventional_cost_usd: f64,
+    pub conventional_cost_money: f64,
     /// Days whose service load is the log's measured one.
     pub measured_days: u64,
     /// Σ over days of the cargo, kg.
@@ -56,8 +56,8 @@ impl VehicleSurvey {
     }
 
     /// Mean conventional fuel cost over the horizon, $.
-    pub fn conventional_cost_usd(&self) -> f64 {
-        self.conventional_cost_usd / self.days.max(1) as f64
+    pub fn conventional_cost_money(&self) -> f64 {
+        self.conventional_cost_money / self.days.max(1) as f64
     }
 }
 
@@ -156,7 +156,7 @@ fn add_day(fleet: &Fleet, out: &mut Survey, h: &mut blake3::Hasher, d: &Prepared
     s.parked_s += i.parked_s;
     s.conventional_fuel_l += fuel_l;
     // As econ::costs computes the conventional van's fuel cost.
-    s.conventional_cost_usd += fuel_l * econ.fuel_price_per_l * econ.horizon_days();
+    s.conventional_cost_money += fuel_l * econ.fuel_price_per_l * econ.horizon_days();
     s.measured_days += i.measured_service as u64;
     s.cargo_kg += i.cargo_mass_kg;
     s.steps += d.cycle.steps() as u64;

@@ -69,6 +69,7 @@ pub fn sweep_vehicles(fleet: &Fleet, survey: &Survey, designs: &FleetDesigns) ->
                 .iter()
                 .map(|r| (r.start, r.end))
                 .collect(),
+            currency: fleet.economics.base.money(),
         })
         .collect()
 }

@@ -33,13 +33,13 @@ pub const COLUMNS: &[&str] = &[
     "feasible",
     "flags",
     "flag_names",
-    "cost_usd",
-    "objective_usd",
+    "cost_money",
+    "objective_money",
     "fuel_l_per_day",
     "conventional_fuel_l_per_day",
     "plug_in_kwh_per_day",
-    "initial_cost_usd",
-    "replacement_cost_usd",
+    "initial_cost_money",
+    "replacement_cost_money",
 ];
 
 /// One vehicle entry of a fleet sweep: its block of the global index.
@@ -51,6 +51,8 @@ pub struct SweepVehicle {
     pub generators: Vec<String>,
     /// Its designs: runs `[start, end)` of design indices of the fleet grid.
     pub runs: Vec<(u64, u64)>,
+    /// The currency and price year of its `…_money` columns (`CAD-2016`).
+    pub currency: crate::econ::Money,
 }
 
 impl SweepVehicle {
@@ -335,13 +337,13 @@ pub fn row(
         (o.feasible as u8).to_string(),
         o.flags.to_string(),
         flag_names(o.flags),
-        number(o.cost_usd),
-        number(o.objective_usd),
+        number(o.cost_money),
+        number(o.objective_money),
         number(o.fuel_l_per_day),
         number(o.conventional_fuel_l_per_day),
         number(o.plug_in_kwh_per_day),
-        number(o.initial_cost_usd),
-        number(o.replacement_cost_usd),
+        number(o.initial_cost_money),
+        number(o.replacement_cost_money),
     ]
 }
 
@@ -469,15 +471,15 @@ impl Check {
             design: j,
             design_index,
             outcome: Outcome {
-                cost_usd: num(12)?,
-                objective_usd: num(13)?,
+                cost_money: num(12)?,
+                objective_money: num(13)?,
                 feasible,
                 flags,
                 fuel_l_per_day: num(14)?,
                 conventional_fuel_l_per_day: num(15)?,
                 plug_in_kwh_per_day: num(16)?,
-                initial_cost_usd: num(17)?,
-                replacement_cost_usd: num(18)?,
+                initial_cost_money: num(17)?,
+                replacement_cost_money: num(18)?,
             },
         })
     }

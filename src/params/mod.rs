@@ -6,7 +6,7 @@
 //! `--banks FILE`, `--economics FILE`): TOML in the preset's shape, or JSON — `raps params`
 //! output (its `vehicle`, `banks` or `economics` member) or the part alone. `--set` changes
 //! single values, e.g. `vehicle.body.cargo_mass_kg=500`, `economics.fuel_price_per_l=1.8` or
-//! `banks.bank.EV12_8DA_A.price_usd=700` (array entries are picked by `name`).
+//! `banks.bank.EV12_8DA_A.price_money=700` (array entries are picked by `name`).
 //!
 //! - [`validate`]: every parameter's physical range, in one table;
 //! - [`source`]: reading the parts, applying overrides, and naming the source of a bad
@@ -53,8 +53,17 @@ pub const VEHICLES: &[(&str, &str)] = &[
 pub const GENERATORS: &str = include_str!("../presets/generators.toml");
 /// Embedded battery catalogue.
 pub const BANKS: &str = include_str!("../presets/banks.toml");
-/// Embedded economics.
-pub const ECONOMICS: &str = include_str!("../presets/economics.toml");
+/// Embedded economics presets (docs/model.md §11 (money)); the first is the default.
+pub const ECONOMICS_PRESETS: &[(&str, &str)] = &[
+    (
+        "thesis_ontario_2016",
+        include_str!("../presets/thesis_ontario_2016.toml"),
+    ),
+    ("us_2025", include_str!("../presets/us_2025.toml")),
+    ("canada_2025", include_str!("../presets/canada_2025.toml")),
+];
+/// The default economics: the thesis' own (`thesis_ontario_2016`, CAD-2016).
+pub const ECONOMICS: &str = ECONOMICS_PRESETS[0].1;
 
 /// The battery catalogue: chemistries and banks.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -119,7 +128,8 @@ pub struct ParamSources {
     pub vehicle: Option<String>,
     /// File of a battery catalogue; default the embedded one.
     pub banks: Option<String>,
-    /// File of economics; default the embedded one.
+    /// Economics preset name (`thesis_ontario_2016`, `us_2025`, `canada_2025`) or file;
+    /// default `thesis_ontario_2016`.
     pub economics: Option<String>,
     /// `path=value` overrides, applied in order.
     pub set: Vec<String>,
@@ -164,7 +174,7 @@ impl Loading {
 }
 
 impl Params {
-    /// The defaults: GMC Savana 2500, the six banks, thesis economics.
+    /// The defaults: GMC Savana 2500, the six banks, the thesis' economics (CAD-2016).
     pub fn defaults() -> Params {
         Params::load(&ParamSources::default()).expect("embedded presets are valid")
     }
@@ -179,11 +189,7 @@ impl Params {
                 &[("banks", BANKS)],
                 "battery catalogue",
             )?,
-            source::open(
-                src.economics.as_deref(),
-                &[("economics", ECONOMICS)],
-                "economics",
-            )?,
+            source::open(src.economics.as_deref(), ECONOMICS_PRESETS, "economics")?,
         ];
         let mut root = toml::Table::new();
         root.insert(
@@ -233,7 +239,7 @@ impl Params {
 }
 
 /// Writes every preset as an editable TOML template into `dir`: each vehicle
-/// (`NAME.toml`), `banks.toml`, `economics.toml` and the shipped service load
+/// (`NAME.toml`), `banks.toml`, each economics preset (`NAME.toml`) and the shipped service load
 /// (`reefer_1100w.toml`). A file that is already there is never replaced (the whole export
 /// is refused before anything is written). Returns the files written.
 pub fn export_presets(dir: &Path) -> FsResult<Vec<PathBuf>> {
@@ -242,11 +248,13 @@ pub fn export_presets(dir: &Path) -> FsResult<Vec<PathBuf>> {
         files.push((format!("{name}.toml"), "--vehicle".into(), text.to_string()));
     }
     files.push(("banks.toml".into(), "--banks".into(), BANKS.into()));
-    files.push((
-        "economics.toml".into(),
-        "--economics".into(),
-        ECONOMICS.into(),
-    ));
+    for (name, text) in ECONOMICS_PRESETS {
+        files.push((
+            format!("{name}.toml"),
+            "--economics".into(),
+            text.to_string(),
+        ));
+    }
     for (name, text) in crate::cycle::service::SHIPPED {
         files.push((format!("{name}.toml"), "--service".into(), text.to_string()));
     }

@@ -2,7 +2,7 @@
 //! read and change.
 //!
 //! A path names one number: `vehicle.engine.resist_torque_nm`, `economics.fuel_price_per_l`,
-//! `banks.bank.EV12_8DA_A.price_usd` (array entries are picked by `name`, as `--set` does).
+//! `banks.bank.EV12_8DA_A.price_money` (array entries are picked by `name`, as `--set` does).
 //! [`value_of`] reads the number a [`Params`] holds there; [`load_with`] loads parameters from
 //! their sources with extra `path=value` overrides, through the same code as `--set`, so every
 //! candidate is validated like user input. [`is_price_only`] tells the paths that change
@@ -74,7 +74,7 @@ pub fn load_with(
 }
 
 /// Whether a path changes only costs, never the simulated day: `economics.*`, a bank's
-/// `price_usd`, a chemistry's `accessories_usd` and the generator's `price_usd`. Such
+/// `price_money`, a chemistry's `accessories_money` and the generator's `price_money`. Such
 /// scenarios reuse one simulation and re-apply the end of day and costs
 /// ([`crate::sim::finish`]).
 pub fn is_price_only(path: &str) -> bool {
@@ -82,9 +82,9 @@ pub fn is_price_only(path: &str) -> bool {
     matches!(
         parts.as_slice(),
         ["economics", _]
-            | ["banks", "bank", _, "price_usd"]
-            | ["banks", "chemistry", _, "accessories_usd"]
-            | ["vehicle", "generator", "price_usd"]
+            | ["banks", "bank", _, "price_money"]
+            | ["banks", "chemistry", _, "accessories_money"]
+            | ["vehicle", "generator", "price_money"]
     )
 }
 
@@ -100,7 +100,7 @@ mod tests {
             20.0
         );
         assert_eq!(
-            value_of(&p, "banks.bank.EV12_8DA_A.price_usd").unwrap(),
+            value_of(&p, "banks.bank.EV12_8DA_A.price_money").unwrap(),
             740.0
         );
         let q = load_with(
@@ -125,7 +125,7 @@ mod tests {
     #[test]
     fn price_paths_are_told_apart() {
         assert!(is_price_only("economics.fuel_price_per_l"));
-        assert!(is_price_only("banks.bank.GBS_100AH_4S.price_usd"));
+        assert!(is_price_only("banks.bank.GBS_100AH_4S.price_money"));
         assert!(!is_price_only("banks.bank.GBS_100AH_4S.mass_kg"));
         assert!(!is_price_only("vehicle.engine.resist_torque_nm"));
     }

@@ -94,7 +94,7 @@ fn json_message(e: &serde_json::Error) -> String {
     }
 }
 
-/// The 1-based line of the value at `path` (`body.cargo_mass_kg`, `bank.NAME.price_usd`,
+/// The 1-based line of the value at `path` (`body.cargo_mass_kg`, `bank.NAME.price_money`,
 /// `driveline.gear_ratios[2]`) in a TOML text, when it can be found.
 pub fn line_of(src: &Source, path: &str) -> Option<u64> {
     use toml::de::{DeTable, DeValue};

@@ -19,7 +19,7 @@ use crate::vehicle::{Bank, Chemistry, Vehicle};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{path}: {expected}")]
 pub struct Violation {
-    /// Field within its part, e.g. `body.cargo_mass_kg`, `bank.EV12_140X.price_usd`,
+    /// Field within its part, e.g. `body.cargo_mass_kg`, `bank.EV12_140X.price_money`,
     /// `driveline.gear_ratios[2]`.
     pub path: String,
     /// What was expected and what was found.
@@ -188,7 +188,7 @@ const VEHICLE: &[Scalar<Vehicle>] = rules![Vehicle;
     "generator.link_efficiency" => |v| v.generator.link_efficiency, Fraction;
     "generator.bus_voltage_v" => |v| v.generator.bus_voltage_v, Positive;
     "generator.mass_kg" => |v| v.generator.mass_kg, NonNegative;
-    "generator.price_usd" => |v| v.generator.price_usd, NonNegative;
+    "generator.price_money" => |v| v.generator.price_money, NonNegative;
     "control.regen_fraction" => |v| v.control.regen_fraction, Unit;
     "control.regen_min_speed_kmh" => |v| v.control.regen_min_speed_kmh, NonNegative;
     "control.soc_max" => |v| v.control.soc_max, Fraction;
@@ -217,7 +217,7 @@ const VEHICLE_LISTS: &[List<Vehicle>] = lists![Vehicle;
 #[rustfmt::skip]
 const CHEMISTRY: &[Scalar<Chemistry>] = rules![Chemistry;
     "nominal_v" => |c| c.nominal_v, Positive;
-    "accessories_usd" => |c| c.accessories_usd, NonNegative;
+    "accessories_money" => |c| c.accessories_money, NonNegative;
     "accessories_kg" => |c| c.accessories_kg, NonNegative;
 ];
 
@@ -236,7 +236,7 @@ const BANK: &[Scalar<Bank>] = rules![Bank;
     "nominal_v" => |b| b.nominal_v, Positive;
     "capacity_ah" => |b| b.capacity_ah, Positive;
     "mass_kg" => |b| b.mass_kg, NonNegative;
-    "price_usd" => |b| b.price_usd, NonNegative;
+    "price_money" => |b| b.price_money, NonNegative;
     "dod_max" => |b| b.dod_max, Fraction;
     "discharge_current_a" => |b| b.discharge_current_a, Positive;
     "discharge_voltage_v" => |b| b.discharge_voltage_v, Positive;
@@ -248,7 +248,9 @@ const BANK: &[Scalar<Bank>] = rules![Bank;
 /// Prices and horizon (docs/model.md §11).
 #[rustfmt::skip]
 const ECONOMICS: &[Scalar<Economics>] = rules![Economics;
+    "price_year" => |e| e.price_year as f64, AboveUpTo(1989.0, 2100.0);
     "fuel_price_per_l" => |e| e.fuel_price_per_l, NonNegative;
+    "diesel_price_per_l" => |e| e.diesel_price_per_l.unwrap_or(0.0), NonNegative;
     "electricity_price_per_kwh" => |e| e.electricity_price_per_kwh, NonNegative;
     "days_per_year" => |e| e.days_per_year, AboveUpTo(0.0, 366.0);
     "years" => |e| e.years, AboveUpTo(0.0, 100.0);
@@ -256,6 +258,9 @@ const ECONOMICS: &[Scalar<Economics>] = rules![Economics;
     "charger_efficiency" => |e| e.charger_efficiency, Fraction;
     "co2_kg_per_l" => |e| e.co2_kg_per_l, NonNegative;
     "infeasible_penalty" => |e| e.infeasible_penalty, NonNegative;
+    "hardware_price_factor" => |e| e.hardware_price_factor, AboveUpTo(0.0, 100.0);
+    "discount_rate" => |e| e.discount_rate, AboveUpTo(-0.5, 1.0);
+    "fuel_escalation" => |e| e.fuel_escalation, AboveUpTo(-0.5, 1.0);
 ];
 
 /// Most banks in a catalogue (the GPU kernel's bank table).

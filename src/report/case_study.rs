@@ -35,8 +35,8 @@ RAPS saves fuel only by switching the engine off at stops, by regenerative braki
 plug-in energy. Our fuel savings are smaller than the thesis' and the paybacks longer; \
 [what the conclusion depends on](#what-the-conclusion-depends-on) shows how much a less \
 efficient reefer drive, and a higher idle fuel rate, would change that.",
-    "**Sales tax and the unexplained $200.** Initial costs are `1.13 × price × n + accessories + \
-generator` (docs/model.md §14); Table 4-5 adds a further $200 to every cell that we do not.",
+    "**Sales tax and the unexplained C$200.** Initial costs are `1.13 × price × n + accessories + \
+generator` (docs/model.md §14); Table 4-5 adds a further C$200 (CAD-2016) to every cell that we do not.",
     "**Bank prices.** Tables 4-5 and 4-6 price ANR26650 and GBS banks differently; we use the \
 per-bank prices of docs/model.md §13 in both.",
     "**Depth of discharge of lithium banks** is 70 % (the text), not 80 % (Table 3-1).",
@@ -86,10 +86,10 @@ pub fn blocks(s: &Study, generated: &str) -> Result<Vec<Block>> {
         "For each drive day and each battery bank, the design (bank count, SOC_low, SOC_high) \
 with the lowest {:.0}-year cost J found by a genetic algorithm (GA) and by simulated annealing \
 (SA), checked against the exhaustive optimum of a grid with {} SOC steps (bank counts from the \
-minimum that carries the service load up to what ${:.0} of batteries buys).{}",
+minimum that carries the service load up to what {} of batteries buys).{}",
         s.params.economics.years,
         s.config.soc_step,
-        s.config.battery_budget,
+        super::format::amount(s.config.battery_budget, s.params.economics.money()),
         if any_thesis {
             " This reproduces chapter 4 of the thesis; its values are shown beside ours with the \
 relative difference Δ."
@@ -244,6 +244,7 @@ pub fn write(
     let blocks = blocks(s, generated)?;
     let params = serde_json::json!({
         "raps_version": env!("CARGO_PKG_VERSION"),
+        "currency": s.params.economics.money(),
         "study": s.config,
         "ga": format!("{:?}", s.config.ga),
         "sa": format!("{:?}", s.config.sa),

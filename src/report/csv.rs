@@ -2,7 +2,7 @@
 //! optimum found: grid, GA and SA per bank and over all banks), `convergence.csv` (each
 //! optimiser's best and mean J per iteration), `j_vs_banks.csv` (the best J at each bank
 //! count), `ledger.csv` (both vans' energy ledgers per day) and `depends.csv` (the optimum
-//! under each changed assumption). Field names carry their units (`_usd`, `_kwh_per_day`, `_l_per_day`, `_years`,
+//! under each changed assumption). Field names carry their units (`_money`, `_kwh_per_day`, `_l_per_day`, `_years`,
 //! `_pct`); flags are written as the bitmask and as names.
 
 use crate::sim::{Evaluation, Ledger, flag};
@@ -35,9 +35,9 @@ fn num(x: f64, d: usize) -> String {
 }
 
 pub const OPTIMA_HEADER: &str = "cycle,bank,method,banks,soc_low,soc_high,feasible,flags,flag_names,\
-initial_cost_usd,plug_in_cost_usd,total_added_usd,conventional_fuel_cost_usd,fuel_cost_usd,\
-fuel_saving_usd,total_saving_usd,payback_years,net_payback_years,objective_usd,\
-fuel_l_per_day,conventional_fuel_l_per_day,plug_in_kwh_per_day,break_even_fuel_usd_per_l,\
+initial_cost_money,plug_in_cost_money,total_added_money,conventional_fuel_cost_money,fuel_cost_money,\
+fuel_saving_money,total_saving_money,payback_years,net_payback_years,objective_money,\
+fuel_l_per_day,conventional_fuel_l_per_day,plug_in_kwh_per_day,break_even_fuel_money_per_l,\
 evaluations,gap_pct";
 
 pub fn optima_csv(s: &Study) -> String {
@@ -87,8 +87,7 @@ pub fn optima_csv(s: &Study) -> String {
     o
 }
 
-pub const CONVERGENCE_HEADER: &str =
-    "cycle,run,method,iteration,evaluations,best_objective_usd,best_feasible,mean_objective_usd";
+pub const CONVERGENCE_HEADER: &str = "cycle,run,method,iteration,evaluations,best_objective_money,best_feasible,mean_objective_money";
 
 pub fn convergence_csv(s: &Study) -> String {
     let mut o = format!("{CONVERGENCE_HEADER}\n");
@@ -117,7 +116,7 @@ pub fn convergence_csv(s: &Study) -> String {
     o
 }
 
-pub const BY_COUNT_HEADER: &str = "cycle,bank,banks,best_objective_usd,feasible";
+pub const BY_COUNT_HEADER: &str = "cycle,bank,banks,best_objective_money,feasible";
 
 pub fn by_count_csv(s: &Study) -> String {
     let mut o = format!("{BY_COUNT_HEADER}\n");
@@ -231,7 +230,7 @@ pub fn ledger_csv(s: &Study) -> String {
 
 pub const DEPENDS_HEADER: &str = "cycle,kind,factors,changes,bank,banks,soc_low,soc_high,feasible,\
 idle_fuel_l_per_h,conventional_fuel_l_per_day,fuel_l_per_day,conventional_stop_fuel_l_per_day,\
-total_saving_usd,delta_total_saving_usd,net_payback_years,pays_back,designs";
+total_saving_money,delta_total_saving_money,net_payback_years,pays_back,designs";
 
 /// `depends.csv`: per covered day, the optimum under our default, each factor alone and the
 /// cumulative chain (`factors` and `changes` are `;`-separated; `changes` as

@@ -5,7 +5,7 @@
 
 use super::ReportError;
 use super::doc::{Block, Table};
-use super::format::{day_phrase, pretty_cycle, usd, usd_signed, years};
+use super::format::{amount, amount_signed, day_phrase, pretty_cycle, years};
 use super::plots::Size;
 use super::plots::waterfall::{self, WaterfallPanel, WaterfallRow};
 use crate::study::depends::{
@@ -203,6 +203,7 @@ fn table(s: &Study, d: &Depends, rows: &[&Scenario]) -> Table {
 
 /// The waterfall of every covered day: the chain from our default, then each factor alone.
 fn waterfall_figure(s: &Study, days: &[(&CycleStudy, &Depends)]) -> Result<Block, ReportError> {
+    let m = s.params.economics.money();
     let panels: Vec<WaterfallPanel> = days
         .iter()
         .map(|(c, d)| {
@@ -271,10 +272,10 @@ fn waterfall_figure(s: &Study, days: &[(&CycleStudy, &Depends)]) -> Result<Block
     let years = s.params.economics.years;
     let svg = waterfall::waterfall_panels(
         &format!("Total saving over {years:.0} years of the re-optimised design"),
-        &super::plots::desc("Total saving (right of 0: pays back)", "$"),
+        &super::plots::desc("Total saving (right of 0: pays back)", m.symbol()),
         &panels,
-        &|v| usd_signed(v),
-        &|v| usd_signed(v),
+        &|v| amount_signed(v, m),
+        &|v| amount_signed(v, m),
         Size::new(1100, 130 + 27 * n),
     )?;
     Ok(Block::Figure {
@@ -317,6 +318,7 @@ pub fn lever(s: &Study) -> Option<(Factor, Vec<(&CycleStudy, &Scenario)>)> {
 
 /// A scenario's outcome in words: `pays back in 3.8 years (gains $1,734)`.
 pub fn outcome_words(s: &Study, sc: &Scenario) -> String {
+    let m = s.params.economics.money();
     let k = &sc.best.costs;
     let years = s.params.economics.years;
     if !sc.best.feasible {
@@ -325,16 +327,16 @@ pub fn outcome_words(s: &Study, sc: &Scenario) -> String {
         format!(
             "pays back in {:.1} years (gains {} over {years:.0} years)",
             k.net_payback_years,
-            usd(k.total_saving)
+            amount(k.total_saving, m)
         )
     } else if k.net_payback_years.is_finite() && k.net_payback_years > 0.0 {
         format!(
             "still does not pay back (loses {}; net payback {:.1} years)",
-            usd(-k.total_saving),
+            amount(-k.total_saving, m),
             k.net_payback_years
         )
     } else {
-        format!("never pays back (loses {})", usd(-k.total_saving))
+        format!("never pays back (loses {})", amount(-k.total_saving, m))
     }
 }
 
@@ -518,6 +520,7 @@ grid; the thinned grid is deterministic and checked.)",
 /// How much the order matters on a day: the chain factors' effects alone against their
 /// cumulative steps.
 fn order_words(s: &Study, c: &CycleStudy, d: &Depends) -> String {
+    let m = s.params.economics.money();
     let base = d.default.best.costs.total_saving;
     let alone_sum: f64 = d.alone[..CHAIN.len()]
         .iter()
@@ -540,15 +543,15 @@ fn order_words(s: &Study, c: &CycleStudy, d: &Depends) -> String {
 all; one after another, by {}.",
         day_phrase(&c.cycle),
         CHAIN.len(),
-        usd_signed(alone_sum),
-        usd_signed(total)
+        amount_signed(alone_sum, m),
+        amount_signed(total, m)
     );
     if let Some((f, alone, step)) = worst {
         t += &format!(
             " The largest difference is the {}: {} alone, {} after the factors above it.",
             f.name(),
-            usd_signed(alone),
-            usd_signed(step)
+            amount_signed(alone, m),
+            amount_signed(step, m)
         );
     }
     let delays: Vec<String> = d
@@ -557,7 +560,7 @@ all; one after another, by {}.",
         .filter_map(|sc| match sc.factors[0] {
             Factor::StopDelay { seconds } => Some(format!(
                 "{seconds:.0} s costs {}",
-                usd(base - sc.best.costs.total_saving)
+                amount(base - sc.best.costs.total_saving, m)
             )),
             _ => None,
         })

@@ -78,7 +78,7 @@ pub fn day_figures(s: &Study, c: &CycleStudy) -> Result<Vec<Block>, ReportError>
         plots::line_chart(
             &format!("{pretty}: convergence over all banks"),
             &desc("Designs evaluated", ""),
-            &desc("Best J", "$"),
+            &desc("Best J", s.params.economics.money().symbol()),
             &[convergence(&c.ga_all, "GA"), convergence(&c.sa_all, "SA")],
             &[("exhaustive optimum".to_string(), j_best)],
             YScale::Linear,
@@ -143,7 +143,7 @@ pub fn day_figures(s: &Study, c: &CycleStudy) -> Result<Vec<Block>, ReportError>
         plots::marker_chart(
             &format!("{pretty}: J against bank count"),
             &desc("Banks in parallel", ""),
-            &desc("Best J", "$"),
+            &desc("Best J", s.params.economics.money().symbol()),
             &by_n,
             Size::default(),
         ),

@@ -1,6 +1,8 @@
 //! How the report writes numbers: table cells ([`money`], [`years`], [`delta`]) and prose
-//! ([`usd`], [`usd_signed`], [`per_l`]), plus the day names.
+//! ([`amount`], [`amount_signed`], [`per_l`], [`per_kwh`]: every amount with its currency's
+//! symbol, through [`amount`]), plus the day names.
 
+pub use crate::econ::Money;
 use crate::sim::Evaluation;
 
 /// A table cell in dollars with one decimal, "—" when not finite.
@@ -38,8 +40,9 @@ pub fn delta(ours: f64, theirs: f64) -> String {
     format!("{:+.1} %", 100.0 * (ours - theirs) / theirs.abs())
 }
 
-/// Whole dollars with thousands separators: `$3,472`, `−$1,499`.
-pub fn usd(x: f64) -> String {
+/// Whole units of `m` with thousands separators and its symbol: `C$3,472`, `−US$1,499`
+/// (the one rounding rule of amounts in prose: to the whole unit).
+pub fn amount(x: f64, m: Money) -> String {
     if !x.is_finite() {
         return "—".into();
     }
@@ -51,25 +54,37 @@ pub fn usd(x: f64) -> String {
         }
         grouped.push(c);
     }
+    let sym = m.symbol();
     if x.round() < 0.0 {
-        format!("−${grouped}")
+        format!("−{sym}{grouped}")
     } else {
-        format!("${grouped}")
+        format!("{sym}{grouped}")
     }
 }
 
-/// [`usd`] with a sign on gains too: `+$2,306`, `−$1,499`.
-pub fn usd_signed(x: f64) -> String {
+/// [`amount`] with a sign on gains too: `+C$2,306`, `−C$1,499`.
+pub fn amount_signed(x: f64, m: Money) -> String {
     if x.is_finite() && x.round() > 0.0 {
-        format!("+{}", usd(x))
+        format!("+{}", amount(x, m))
     } else {
-        usd(x)
+        amount(x, m)
     }
 }
 
-/// A fuel price: `$1.94/L`.
-pub fn per_l(x: f64) -> String {
-    format!("${x:.2}/L")
+/// A fuel price to the cent: `C$1.94/L`.
+pub fn per_l(x: f64, m: Money) -> String {
+    format!("{}{x:.2}/L", m.symbol())
+}
+
+/// An electricity price to the cent: `C$0.14/kWh`.
+pub fn per_kwh(x: f64, m: Money) -> String {
+    format!("{}{x:.2}/kWh", m.symbol())
+}
+
+/// A header or label written with a bare `$` in the currency's symbol: `capex $` →
+/// `capex C$`, `$/L` → `C$/L`.
+pub fn in_currency(text: &str, m: Money) -> String {
+    text.replace('$', m.symbol())
 }
 
 /// The report's name for a shipped day, or the cycle's own name.
@@ -102,14 +117,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn dollars_read_as_dollars() {
-        assert_eq!(usd(3472.4), "$3,472");
-        assert_eq!(usd(-1498.7), "−$1,499");
-        assert_eq!(usd(999.4), "$999");
-        assert_eq!(usd(1_234_567.0), "$1,234,567");
-        assert_eq!(usd(-0.2), "$0");
-        assert_eq!(usd_signed(2305.6), "+$2,306");
-        assert_eq!(usd_signed(-2305.6), "−$2,306");
-        assert_eq!(per_l(1.9449), "$1.94/L");
+    fn amounts_carry_their_currency() {
+        let cad = Money::THESIS;
+        let usd: Money = "USD-2025".parse().unwrap();
+        assert_eq!(amount(3472.4, cad), "C$3,472");
+        assert_eq!(amount(-1498.7, usd), "−US$1,499");
+        assert_eq!(amount(999.4, cad), "C$999");
+        assert_eq!(amount(1_234_567.0, cad), "C$1,234,567");
+        assert_eq!(amount(-0.2, cad), "C$0");
+        assert_eq!(amount(f64::INFINITY, cad), "—");
+        assert_eq!(amount_signed(2305.6, cad), "+C$2,306");
+        assert_eq!(amount_signed(-2305.6, usd), "−US$2,306");
+        assert_eq!(per_l(1.9449, cad), "C$1.94/L");
+        assert_eq!(per_kwh(0.131, usd), "US$0.13/kWh");
     }
 }

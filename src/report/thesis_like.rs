@@ -5,7 +5,7 @@
 
 use super::depends::{HEADING as DEPENDS, design_cells, param_name, value_text};
 use super::doc::{Block, Table, slug};
-use super::format::{day_phrase, pretty_cycle, usd, years};
+use super::format::{amount, day_phrase, pretty_cycle, years};
 use crate::study::thesis_like::{ThesisLikeDay, ThesisLikeSet};
 use crate::study::{CycleStudy, Study};
 
@@ -227,6 +227,7 @@ day, against the {:.2} L/h of the thesis-like preset (with the reefer), so the f
 
 /// The section (empty when the thesis covers no day).
 pub fn section(s: &Study) -> Vec<Block> {
+    let m = s.params.economics.money();
     let Some(t) = &s.thesis_like else {
         return Vec::new();
     };
@@ -279,7 +280,7 @@ parameter sets (the optimal RAPS rows at the thesis' own optimal design):",
                         } else {
                             format!(
                                 "does not pay back (loses {})",
-                                usd(-sc.best.costs.total_saving)
+                                amount(-sc.best.costs.total_saving, m)
                             )
                         },
                         day_phrase(&c.cycle)

@@ -11,7 +11,10 @@
 
 use super::ReportError;
 use super::doc::{Block, Table};
-use super::format::{day_phrase, design_words, per_l, pretty_cycle, usd, usd_signed, years};
+use super::format::{
+    Money, amount, amount_signed, day_phrase, design_words, in_currency, per_kwh, per_l,
+    pretty_cycle, years,
+};
 use super::plots::{self, BarGroup, BarPanel, Size};
 use crate::sim::Evaluation;
 use crate::study::{CycleStudy, Study, break_even_fuel_price, thesis};
@@ -53,11 +56,12 @@ fn on_days(n: usize, only: Option<&str>) -> String {
 
 /// The lead sentence over all days.
 fn lead(s: &Study, days: &[Day<'_>]) -> String {
+    let m = s.params.economics.money();
     let e = &s.params.economics;
     let prices = format!(
-        "Under these prices ({} fuel, ${:.2}/kWh electricity)",
-        per_l(e.fuel_price_per_l),
-        e.electricity_price_per_kwh
+        "Under these prices ({} fuel, {} electricity, {m})",
+        per_l(e.fuel_price_per_l, m),
+        per_kwh(e.electricity_price_per_kwh, m),
     );
     let horizon = format!("{:.0}-year horizon", e.years);
     let paying: Vec<&Day> = days.iter().filter(|d| d.pays).collect();
@@ -73,9 +77,9 @@ fn lead(s: &Study, days: &[Day<'_>]) -> String {
             .filter_map(|d| d.break_even.map(|p| (d, p)))
             .map(|(d, p)| {
                 if days.len() == 1 {
-                    per_l(p)
+                    per_l(p, m)
                 } else {
-                    format!("{} ({})", per_l(p), name(d))
+                    format!("{} ({})", per_l(p, m), name(d))
                 }
             })
             .collect();
@@ -97,9 +101,9 @@ fn lead(s: &Study, days: &[Day<'_>]) -> String {
             },
             days.iter()
                 .map(|d| if days.len() == 1 {
-                    usd(d.best.costs.total_saving)
+                    amount(d.best.costs.total_saving, m)
                 } else {
-                    format!("{} ({})", usd(d.best.costs.total_saving), name(d))
+                    format!("{} ({})", amount(d.best.costs.total_saving, m), name(d))
                 })
                 .collect::<Vec<_>>()
                 .join(" and ")
@@ -118,6 +122,7 @@ fn lead(s: &Study, days: &[Day<'_>]) -> String {
 
 /// One day in words: the best design, its cost, yearly saving, payback and break-even.
 fn day_words(s: &Study, d: &Day<'_>) -> String {
+    let m = s.params.economics.money();
     let e = &s.params.economics;
     let name = pretty_cycle(&d.c.cycle);
     let head = format!(
@@ -135,9 +140,9 @@ fn day_words(s: &Study, d: &Day<'_>) -> String {
         "{head}: the best design, {}, costs {} and saves {:.2} L of fuel a day, {} a year net of \
 plug-in electricity",
         design_words(d.best, d.bank),
-        usd(k.initial),
+        amount(k.initial, m),
         saved_l,
-        usd(yearly)
+        amount(yearly, m)
     );
     if yearly > 0.0 {
         t += &format!(
@@ -148,7 +153,7 @@ plug-in electricity",
             } else {
                 "loses"
             },
-            usd(k.total_saving.abs()),
+            amount(k.total_saving.abs(), m),
             e.years
         );
     } else {
@@ -158,33 +163,33 @@ plug-in electricity",
         Some(p) if d.pays => {
             t += &format!(
                 " It keeps paying back down to a fuel price of {}.",
-                per_l(p)
+                per_l(p, m)
             )
         }
-        Some(p) => t += &format!(" It would pay back at a fuel price above {}.", per_l(p)),
+        Some(p) => t += &format!(" It would pay back at a fuel price above {}.", per_l(p, m)),
         None => t += " It saves no fuel, so no fuel price makes it pay.",
     }
     if let (Some(b), Some(p)) = (&d.c.cheapest_break_even, d.break_even)
-        && b.fuel_price_usd_per_l < p - 0.005
+        && b.fuel_price_money_per_l < p - 0.005
     {
         t += &format!(
             " The design that breaks even at the lowest fuel price is {}, at {}.",
             design_words(&b.design, &s.bank_names[b.design.design.bank]),
-            per_l(b.fuel_price_usd_per_l)
+            per_l(b.fuel_price_money_per_l, m)
         );
     }
     t
 }
 
 /// The thesis' best design of a day and its 5-year saving, in words.
-fn thesis_words(c: &CycleStudy) -> Option<String> {
+fn thesis_words(c: &CycleStudy, m: Money) -> Option<String> {
     let (bank, saving) = thesis::BANKS
         .iter()
         .filter_map(|b| Some((*b, thesis::best_total_saving(&c.cycle, b)?)))
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
     Some(format!(
         "{} ({}, {bank})",
-        usd(saving),
+        amount(saving, m),
         day_phrase(&c.cycle)
     ))
 }
@@ -228,7 +233,7 @@ pub fn verdict(s: &Study) -> Block {
         .cycles
         .iter()
         .filter(|c| thesis::mismatch(s, c).is_none())
-        .filter_map(thesis_words)
+        .filter_map(|c| thesis_words(c, s.params.economics.money()))
         .collect();
     if !thesis.is_empty() {
         md += &format!(
@@ -245,7 +250,12 @@ pub fn verdict(s: &Study) -> Block {
 
 /// Each day at a glance: conventional fuel, the best design and what it is worth.
 pub fn glance_table(s: &Study) -> Table {
-    let saving = format!("{:.0}-year total saving $", s.params.economics.years);
+    let m = s.params.economics.money();
+    let saving = format!(
+        "{:.0}-year total saving {}",
+        s.params.economics.years,
+        m.symbol()
+    );
     let mut t = Table::new(
         &[
             "day",
@@ -253,10 +263,10 @@ pub fn glance_table(s: &Study) -> Table {
             "best design",
             "SOC_low–SOC_high",
             "RAPS fuel L/day",
-            "initial cost $",
+            &in_currency("initial cost $", m),
             &saving,
             "net payback years",
-            "break-even fuel $/L",
+            &in_currency("break-even fuel $/L", m),
         ],
         true,
     );
@@ -290,6 +300,7 @@ pub fn glance_table(s: &Study) -> Table {
 /// The headline chart: per day, each bank's best 5-year total saving, ours beside the
 /// thesis' (where the thesis covers the day).
 pub fn headline_figure(s: &Study) -> Result<Block, ReportError> {
+    let m = s.params.economics.money();
     let panels: Vec<BarPanel> = s
         .cycles
         .iter()
@@ -340,9 +351,9 @@ pub fn headline_figure(s: &Study) -> Result<Block, ReportError> {
     );
     let svg = plots::bar_panels(
         &title,
-        &plots::desc("Total saving", "$"),
+        &plots::desc("Total saving", m.symbol()),
         &panels,
-        &|v| usd_signed(v),
+        &|v| amount_signed(v, m),
         Size::new(
             1100,
             120 + 48 * panels.iter().map(|p| p.categories.len()).max().unwrap_or(1) as u32,
@@ -354,7 +365,7 @@ pub fn headline_figure(s: &Study) -> Result<Block, ReportError> {
             "Saving = value of the fuel saved at {} − (batteries with tax, accessories, \
 generator, plug-in electricity); a bar right of zero pays back within the horizon. ×n: the \
 bank count of our optimum.",
-            per_l(s.params.economics.fuel_price_per_l)
+            per_l(s.params.economics.fuel_price_per_l, m)
         ),
         svg,
         half: false,

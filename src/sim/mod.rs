@@ -176,9 +176,9 @@ impl Case {
         econ::initial_cost(
             &self.params.economics,
             d.banks,
-            cat.bank[d.bank].price_usd,
-            cat.chemistry_of(d.bank).accessories_usd,
-            self.params.vehicle.generator.price_usd,
+            cat.bank[d.bank].price_money,
+            cat.chemistry_of(d.bank).accessories_money,
+            self.params.vehicle.generator.price_money,
         )
     }
 
@@ -329,14 +329,15 @@ pub fn finish(case: &Case, d: &Design, model: &DesignModel, day: &DayTotals) -> 
         full_cycles_per_day,
         chem.calendar_life_years,
     );
-    let pack_cost = econ::initial_cost(econ_p, d.banks, cat.bank[d.bank].price_usd, 0.0, 0.0);
+    let pack_cost = econ::initial_cost(econ_p, d.banks, cat.bank[d.bank].price_money, 0.0, 0.0);
     let costs = econ::costs(
         econ_p,
         day.fuel_l,
         case.conventional.fuel_l,
         plug_in_kwh,
         case.initial_cost(d),
-        life.replacements as f64 * pack_cost,
+        pack_cost,
+        life,
         feasible,
     );
     Evaluation {

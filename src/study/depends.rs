@@ -213,7 +213,7 @@ pub fn with_factors(base: &Params, refs: &References, factors: &[Factor]) -> Par
 /// One parameter that differs between two parameter sets.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ParamChange {
-    /// As `--set` writes it: `vehicle.engine.idle_rpm`, `banks.bank.EV12_8DA_A.price_usd`.
+    /// As `--set` writes it: `vehicle.engine.idle_rpm`, `banks.bank.EV12_8DA_A.price_money`.
     pub path: String,
     pub from: serde_json::Value,
     pub to: serde_json::Value,
@@ -398,7 +398,7 @@ pub fn run(
     let request = GridRequest {
         banks: cfg.banks.clone(),
         soc_step: cfg.soc_step,
-        battery_budget_usd: cfg.battery_budget,
+        battery_budget_money: cfg.battery_budget,
         ..GridRequest::default()
     };
     let refs = References {

@@ -38,7 +38,7 @@ pub struct StudyConfig {
     /// Threshold step of the exhaustive grid (default 0.02; the full grid is 0.01).
     pub soc_step: f64,
     /// Battery budget that sets each bank's largest count, $ (default 5000).
-    #[serde(rename = "battery_budget_usd")]
+    #[serde(rename = "battery_budget_money")]
     pub battery_budget: f64,
     #[serde(skip)]
     pub ga: ga::GaConfig,
@@ -165,7 +165,7 @@ pub struct BreakEven {
     /// The design, re-evaluated on the float64 reference.
     pub design: Evaluation,
     /// [`break_even_fuel_price`] of the design, $/L.
-    pub fuel_price_usd_per_l: f64,
+    pub fuel_price_money_per_l: f64,
 }
 
 /// The fuel price at which a feasible design's total saving over the horizon is zero, $/L.
@@ -328,7 +328,7 @@ fn cycle_study(
         let p = break_even_fuel_price(&design, &case.params.economics)?;
         Some(BreakEven {
             design,
-            fuel_price_usd_per_l: p,
+            fuel_price_money_per_l: p,
         })
     });
     let ledger = energy::DayLedger::new(case, &banks[best_bank].best);
@@ -365,7 +365,7 @@ fn exhaustive_grid(
     let request = GridRequest {
         banks: cfg.banks.clone(),
         soc_step: cfg.soc_step,
-        battery_budget_usd: cfg.battery_budget,
+        battery_budget_money: cfg.battery_budget,
         ..GridRequest::default()
     };
     let p = &case.params;

@@ -340,10 +340,10 @@ pub struct GridRequest {
     pub soc_low_min: f64,
     pub soc_low_max: f64,
     pub soc_high_max: f64,
-    /// Largest bank count of every bank; `None`: what `battery_budget_usd` buys.
+    /// Largest bank count of every bank; `None`: what `battery_budget_money` buys.
     pub banks_max: Option<u32>,
     /// Budget that sets each bank's default largest count, $ (tax included).
-    pub battery_budget_usd: f64,
+    pub battery_budget_money: f64,
 }
 
 impl Default for GridRequest {
@@ -355,7 +355,7 @@ impl Default for GridRequest {
             soc_low_max: 0.95,
             soc_high_max: 1.0,
             banks_max: None,
-            battery_budget_usd: 5000.0,
+            battery_budget_money: 5000.0,
         }
     }
 }
@@ -383,7 +383,7 @@ impl GridRequest {
                 )
             })?;
             let n_max = self.banks_max.unwrap_or_else(|| {
-                default_max_banks(b.price_usd, tax, self.battery_budget_usd, n_min)
+                default_max_banks(b.price_money, tax, self.battery_budget_money, n_min)
             });
             if n_max < n_min {
                 return Err(InputError::value(
@@ -439,7 +439,7 @@ impl GridRequest {
                 ),
             ));
         }
-        let b = self.battery_budget_usd;
+        let b = self.battery_budget_money;
         if !(b.is_finite() && b >= 0.0) {
             return Err(InputError::value(
                 "--battery-budget",
@@ -469,10 +469,10 @@ impl GridRequest {
 
 /// Default largest bank count: what a battery budget buys (at least `n_min`).
 /// Capped at [`MAX_BANK_COUNT`] (a free bank gets `n_min + 10`).
-pub fn default_max_banks(price_usd: f64, tax: f64, budget_usd: f64, n_min: u32) -> u32 {
-    let per = price_usd * (1.0 + tax);
-    let n = if per > 0.0 && (budget_usd / per).is_finite() {
-        (budget_usd / per).floor().min(MAX_BANK_COUNT as f64) as u32
+pub fn default_max_banks(price_money: f64, tax: f64, budget_money: f64, n_min: u32) -> u32 {
+    let per = price_money * (1.0 + tax);
+    let n = if per > 0.0 && (budget_money / per).is_finite() {
+        (budget_money / per).floor().min(MAX_BANK_COUNT as f64) as u32
     } else {
         n_min.saturating_add(10).min(MAX_BANK_COUNT)
     };

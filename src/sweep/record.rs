@@ -37,6 +37,9 @@ pub struct CycleInfo {
     /// The conventional van's fuel on this cycle, L/day.
     #[serde(with = "super::nonfinite")]
     pub conventional_fuel_l_per_day: f64,
+    /// The currency and price year of the CSV's `…_money` columns for this cycle
+    /// (`CAD-2016`).
+    pub currency: crate::econ::Money,
 }
 
 /// Progress of an unfinished CSV sweep.

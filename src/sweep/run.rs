@@ -110,6 +110,7 @@ pub fn cycle_infos(cases: &[Case]) -> Result<Vec<CycleInfo>> {
             },
             source: c.cycle.source.clone(),
             conventional_fuel_l_per_day: c.conventional.fuel_l,
+            currency: c.params.economics.money(),
         });
     }
     Ok(out)

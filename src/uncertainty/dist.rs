@@ -4,7 +4,7 @@
 //! [[parameter]]
 //! path = "vehicle.engine.resist_torque_nm"   # any --set path (vehicle.…, banks.bank.NAME.…,
 //!                                            # economics.…), or banks.price_scale (every
-//!                                            # bank's price_usd times the value)
+//!                                            # bank's price_money times the value)
 //! label = "T_R"                              # optional, for reports
 //! dist = "triangular"                        # uniform | normal | triangular
 //! low = 10.0                                 # uniform, triangular: support; normal: optional

@@ -61,7 +61,7 @@ pub fn scenario_params(
         .find(|(d, _)| d.path == PRICE_SCALE)
     {
         for b in &mut p.banks.bank {
-            b.price_usd *= k;
+            b.price_money *= k;
         }
     }
     Ok(p)
@@ -203,7 +203,7 @@ pub fn evaluate_sets(
 #[derive(Debug, Clone)]
 pub struct Outcomes {
     pub designs: usize,
-    pub total_saving_usd: Vec<f64>,
+    pub total_saving_money: Vec<f64>,
     pub payback_years: Vec<f64>,
     pub feasible: Vec<bool>,
     /// Horizon of each scenario, years.
@@ -219,7 +219,7 @@ impl Outcomes {
     /// Total savings of design `d` over the scenarios.
     pub fn savings_of(&self, d: usize) -> Vec<f64> {
         (0..self.scenarios())
-            .map(|s| self.total_saving_usd[s * self.designs + d])
+            .map(|s| self.total_saving_money[s * self.designs + d])
             .collect()
     }
 }
@@ -253,7 +253,7 @@ pub fn run(
     let nd = designs.len();
     let mut out = Outcomes {
         designs: nd,
-        total_saving_usd: vec![0.0; values.len() * nd],
+        total_saving_money: vec![0.0; values.len() * nd],
         payback_years: vec![0.0; values.len() * nd],
         feasible: vec![false; values.len() * nd],
         horizon_years: vec![0.0; values.len()],
@@ -283,7 +283,7 @@ pub fn run(
                 let s = first + i;
                 out.horizon_years[s] = sets[i].economics.years;
                 for (d, e) in ev.iter().enumerate() {
-                    out.total_saving_usd[s * nd + d] = e.costs.total_saving;
+                    out.total_saving_money[s * nd + d] = e.costs.total_saving;
                     out.payback_years[s * nd + d] = e.costs.net_payback_years;
                     out.feasible[s * nd + d] = e.feasible;
                 }

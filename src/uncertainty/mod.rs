@@ -72,6 +72,9 @@ pub struct Request {
     pub service: ServiceLoad,
     pub dists: Vec<ParamDist>,
     pub designs: DesignChoice,
+    /// The grid whose optimum at nominal parameters is the nominal optimum (added to the
+    /// designs when they lack it).
+    pub optimum_grid: GridRequest,
     pub mc: McConfig,
     /// The parameter behind the idle-rate break-even, and its scan range.
     pub idle_param: String,
@@ -89,22 +92,22 @@ pub struct Request {
 pub struct DesignStats {
     pub design: String,
     pub bank: String,
-    pub nominal_total_saving_usd: f64,
+    pub nominal_total_saving_money: f64,
     #[serde(with = "nonfinite")]
     pub nominal_payback_years: f64,
     pub nominal_feasible: bool,
-    pub mean_total_saving_usd: f64,
-    pub sd_total_saving_usd: f64,
+    pub mean_total_saving_money: f64,
+    pub sd_total_saving_money: f64,
     /// Total saving at the 5, 10, 25, 50, 75, 90, 95 % quantiles.
-    pub quantiles_total_saving_usd: [f64; 7],
-    pub cvar_total_saving_usd: f64,
+    pub quantiles_total_saving_money: [f64; 7],
+    pub cvar_total_saving_money: f64,
     pub p_payback_within_horizon: f64,
     #[serde(with = "nonfinite::vec")]
     pub quantiles_payback_years: Vec<f64>,
     pub p_feasible: f64,
 }
 
-/// The quantile levels of [`DesignStats::quantiles_total_saving_usd`].
+/// The quantile levels of [`DesignStats::quantiles_total_saving_money`].
 pub const LEVELS: [f64; 7] = [0.05, 0.1, 0.25, 0.5, 0.75, 0.9, 0.95];
 
 /// Linear-interpolation quantile of sorted values (infinite neighbours give infinity).
@@ -135,6 +138,8 @@ pub fn cvar(values: &[f64], share: f64) -> f64 {
 /// The result of an analysis.
 #[derive(Debug, Clone, Serialize)]
 pub struct Analysis {
+    /// The currency and price year of every amount (`CAD-2016`).
+    pub currency: crate::econ::Money,
     pub cycle: String,
     pub service: String,
     pub vehicle: String,
@@ -198,22 +203,56 @@ fn resolve_designs(
             }
             gr.designs(0..gr.total)
         }
-        DesignChoice::PerBankOptima(g) => {
-            let gr = grid(g)?;
-            let mut best: Vec<Option<(f64, Design)>> = vec![None; p.banks.bank.len()];
-            let mut i = 0;
-            while i < gr.total {
-                let ds = gr.designs(i..(i + 16384).min(gr.total));
-                for e in evaluator.evaluate(nominal_case, &ds)? {
-                    if e.feasible && best[e.design.bank].is_none_or(|b| e.costs.objective < b.0) {
-                        best[e.design.bank] = Some((e.costs.objective, e.design));
-                    }
-                }
-                i += 16384;
-            }
-            best.into_iter().flatten().map(|b| b.1).collect()
-        }
+        DesignChoice::PerBankOptima(g) => per_bank_optima(&grid(g)?, nominal_case, evaluator)?
+            .into_iter()
+            .flatten()
+            .map(|b| b.1)
+            .collect(),
     })
+}
+
+/// The best feasible design (lowest J) of each bank on grid `gr` at nominal parameters, with
+/// its J; the first in grid order on a tie.
+fn per_bank_optima(
+    gr: &crate::sweep::Grid,
+    nominal_case: &crate::sim::Case,
+    evaluator: &mut dyn Evaluator,
+) -> Result<Vec<Option<(f64, Design)>>, UncertaintyError> {
+    let mut best: Vec<Option<(f64, Design)>> = vec![None; nominal_case.params.banks.bank.len()];
+    let mut i = 0;
+    while i < gr.total {
+        let ds = gr.designs(i..(i + 16384).min(gr.total));
+        for e in evaluator.evaluate(nominal_case, &ds)? {
+            if e.feasible && best[e.design.bank].is_none_or(|b| e.costs.objective < b.0) {
+                best[e.design.bank] = Some((e.costs.objective, e.design));
+            }
+        }
+        i += 16384;
+    }
+    Ok(best)
+}
+
+/// The grid's optimum at nominal parameters: the lowest J of any feasible design of
+/// `optimum_grid` (the first bank's on a tie); `None` when no design of it is feasible.
+pub fn grid_optimum(
+    optimum_grid: &GridRequest,
+    nominal_case: &crate::sim::Case,
+    evaluator: &mut dyn Evaluator,
+) -> Result<Option<Design>, UncertaintyError> {
+    let p = &nominal_case.params;
+    let gr = optimum_grid.grid(
+        &p.banks,
+        p.economics.battery_tax,
+        nominal_case.peak_service_w,
+    )?;
+    Ok(per_bank_optima(&gr, nominal_case, evaluator)?
+        .into_iter()
+        .flatten()
+        .fold(None, |acc: Option<(f64, Design)>, b| match acc {
+            Some(a) if a.0 <= b.0 => Some(a),
+            _ => Some(b),
+        })
+        .map(|b| b.1))
 }
 
 /// Runs the Monte Carlo, the sensitivities and the break-even values.
@@ -238,7 +277,13 @@ pub fn analyse(
     }
     let case = mc::nominal_case(&req.sources, req.cycle.clone(), req.service.clone())?;
     progress.stage("choosing designs", None);
-    let designs = resolve_designs(&req.designs, &case, evaluator)?;
+    let mut designs = resolve_designs(&req.designs, &case, evaluator)?;
+    let optimum = grid_optimum(&req.optimum_grid, &case, evaluator)?;
+    if let Some(o) = optimum
+        && !designs.contains(&o)
+    {
+        designs.push(o);
+    }
     if designs.is_empty() {
         return Err(UncertaintyError::Problem(
             "no designs to analyse (no feasible design on the grid?)".into(),
@@ -290,13 +335,13 @@ pub fn analyse(
             DesignStats {
                 design: designs[d].label(cat),
                 bank: cat.bank[designs[d].bank].name.clone(),
-                nominal_total_saving_usd: e.costs.total_saving,
+                nominal_total_saving_money: e.costs.total_saving,
                 nominal_payback_years: e.costs.net_payback_years,
                 nominal_feasible: e.feasible,
-                mean_total_saving_usd: mean,
-                sd_total_saving_usd: sd,
-                quantiles_total_saving_usd: LEVELS.map(|q| quantile(&sorted, q)),
-                cvar_total_saving_usd: cvar(&s, req.cvar_share),
+                mean_total_saving_money: mean,
+                sd_total_saving_money: sd,
+                quantiles_total_saving_money: LEVELS.map(|q| quantile(&sorted, q)),
+                cvar_total_saving_money: cvar(&s, req.cvar_share),
                 p_payback_within_horizon: within,
                 quantiles_payback_years: [0.1, 0.5, 0.9]
                     .iter()
@@ -314,9 +359,13 @@ pub fn analyse(
             .unwrap_or(0)
     };
     let robust = |s: &DesignStats| s.p_feasible >= req.min_feasible_share;
-    let nominal_optimum = pick(&|s| s.nominal_total_saving_usd, &|s| s.nominal_feasible);
-    let best_expected = pick(&|s| s.mean_total_saving_usd, &robust);
-    let best_cvar = pick(&|s| s.cvar_total_saving_usd, &robust);
+    // The grid's optimum; without a feasible design on the grid, the best analysed one.
+    let nominal_optimum = match optimum.and_then(|o| designs.iter().position(|d| *d == o)) {
+        Some(i) => i,
+        None => pick(&|s| s.nominal_total_saving_money, &|s| s.nominal_feasible),
+    };
+    let best_expected = pick(&|s| s.mean_total_saving_money, &robust);
+    let best_cvar = pick(&|s| s.cvar_total_saving_money, &robust);
     progress.stage("sensitivities and break-even values", None);
     let sensitivities = sens::one_at_a_time(
         &req.sources,
@@ -349,6 +398,7 @@ pub fn analyse(
         evaluator,
     )?;
     let mut a = Analysis {
+        currency: nominal.case.params.economics.money(),
         cycle: nominal.case.cycle.name.clone(),
         service: nominal.case.service.name.clone(),
         vehicle: nominal.case.params.vehicle.name.clone(),

@@ -5,27 +5,13 @@
 
 use super::dist::Dist;
 use super::{Analysis, DesignStats, LEVELS, UncertaintyError};
+use crate::econ::Money;
 use crate::report::doc::{Block, Table};
 use crate::report::folder::{self, write_doc};
+use crate::report::format::amount;
 use crate::report::plots::{self, Size, Tornado, TornadoBar, desc};
 use std::fmt::Write;
 use std::path::Path;
-
-fn usd(v: f64) -> String {
-    if !v.is_finite() {
-        return format!("{v}");
-    }
-    let r = v.round() as i64;
-    let s = r.unsigned_abs().to_string();
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i).is_multiple_of(3) {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    format!("{}${out}", if r < 0 { "−\u{2060}" } else { "" })
-}
 
 fn num(v: f64) -> String {
     if !v.is_finite() {
@@ -66,6 +52,7 @@ pub fn reported(a: &Analysis) -> Vec<(usize, String)> {
 
 /// The plain-language verdict that opens the report.
 pub fn verdict(a: &Analysis) -> String {
+    let m = a.currency;
     let o = &a.designs[a.nominal_optimum];
     let h = a
         .outcomes
@@ -90,11 +77,11 @@ pub fn verdict(a: &Analysis) -> String {
         share(o.p_payback_within_horizon),
         a.scenarios,
         o.design,
-        usd(o.mean_total_saving_usd),
-        usd(o.quantiles_total_saving_usd[1]),
-        usd(o.quantiles_total_saving_usd[5]),
+        amount(o.mean_total_saving_money, m),
+        amount(o.quantiles_total_saving_money[1], m),
+        amount(o.quantiles_total_saving_money[5], m),
         100.0 * a.cvar_share,
-        usd(o.cvar_total_saving_usd)
+        amount(o.cvar_total_saving_money, m)
     );
     if !o.nominal_feasible {
         s += " (No design is feasible at nominal assumptions; this is the best infeasible one.)";
@@ -107,7 +94,7 @@ pub fn verdict(a: &Analysis) -> String {
             format!(
                 "{} ({} between its 10th and 90th percentiles)",
                 t.label,
-                usd(t.swing_usd)
+                amount(t.swing_money, m)
             )
         })
         .collect();
@@ -117,8 +104,9 @@ pub fn verdict(a: &Analysis) -> String {
     let b = &a.break_even;
     let mut be = Vec::new();
     if let Some(p) = b.fuel_price_per_l {
+        let sym = a.currency.symbol();
         be.push(format!(
-            "a fuel price of ${}/L (nominal ${}/L)",
+            "a fuel price of {sym}{}/L (nominal {sym}{}/L)",
             num(p),
             num(b.nominal_fuel_price_per_l)
         ));
@@ -145,8 +133,8 @@ pub fn verdict(a: &Analysis) -> String {
             b.idle.path,
             num(b.idle.bracket.0),
             num(b.idle.bracket.1),
-            usd(b.idle.saving_at_bracket_usd.0),
-            usd(b.idle.saving_at_bracket_usd.1)
+            amount(b.idle.saving_at_bracket_money.0, m),
+            amount(b.idle.saving_at_bracket_money.1, m)
         );
     }
     if a.best_expected != a.nominal_optimum || a.best_cvar != a.nominal_optimum {
@@ -183,15 +171,15 @@ fn dist_text(d: &Dist) -> String {
     }
 }
 
-fn design_row(s: &DesignStats, role: &str) -> Vec<String> {
+fn design_row(s: &DesignStats, role: &str, m: Money) -> Vec<String> {
     vec![
         s.design.clone(),
-        usd(s.nominal_total_saving_usd),
-        usd(s.mean_total_saving_usd),
-        usd(s.quantiles_total_saving_usd[1]),
-        usd(s.quantiles_total_saving_usd[3]),
-        usd(s.quantiles_total_saving_usd[5]),
-        usd(s.cvar_total_saving_usd),
+        amount(s.nominal_total_saving_money, m),
+        amount(s.mean_total_saving_money, m),
+        amount(s.quantiles_total_saving_money[1], m),
+        amount(s.quantiles_total_saving_money[3], m),
+        amount(s.quantiles_total_saving_money[5], m),
+        amount(s.cvar_total_saving_money, m),
         share(s.p_payback_within_horizon),
         num(s.quantiles_payback_years[1]),
         share(s.p_feasible),
@@ -201,6 +189,7 @@ fn design_row(s: &DesignStats, role: &str) -> Vec<String> {
 
 /// The report's blocks.
 pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyError> {
+    let m = a.currency;
     let mut b = vec![
         Block::Heading(1, "Will RAPS pay back? Uncertainty and sensitivity".into()),
         Block::Paragraph(format!("**{}**", a.verdict)),
@@ -248,19 +237,19 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
     let mut order: Vec<usize> = (0..a.designs.len()).collect();
     order.sort_by(|&x, &y| {
         a.designs[y]
-            .mean_total_saving_usd
-            .total_cmp(&a.designs[x].mean_total_saving_usd)
+            .mean_total_saving_money
+            .total_cmp(&a.designs[x].mean_total_saving_money)
     });
     let mut rows: Vec<Vec<String>> = rep
         .iter()
-        .map(|(i, r)| design_row(&a.designs[*i], r))
+        .map(|(i, r)| design_row(&a.designs[*i], r, a.currency))
         .collect();
     for &i in order
         .iter()
         .filter(|i| !rep.iter().any(|r| r.0 == **i))
         .take(12)
     {
-        rows.push(design_row(&a.designs[i], ""));
+        rows.push(design_row(&a.designs[i], "", a.currency));
     }
     b.push(Block::Table(Table {
         header: [
@@ -294,7 +283,7 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
             .into(),
         svg: plots::share_histogram(
             "Total saving over the scenarios",
-            &desc("Total saving", "$"),
+            &desc("Total saving", a.currency.symbol()),
             &desc("Share of scenarios", "%"),
             &series,
             40,
@@ -358,10 +347,10 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
                 vec![
                     t.label.clone(),
                     num(t.low_value),
-                    usd(t.saving_at_low_usd),
+                    amount(t.saving_at_low_money, m),
                     num(t.high_value),
-                    usd(t.saving_at_high_usd),
-                    usd(t.swing_usd),
+                    amount(t.saving_at_high_money, m),
+                    amount(t.swing_money, m),
                 ]
             })
             .collect(),
@@ -373,8 +362,8 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
         .iter()
         .map(|t| TornadoBar {
             label: t.label.clone(),
-            at_low: t.saving_at_low_usd,
-            at_high: t.saving_at_high_usd,
+            at_low: t.saving_at_low_money,
+            at_high: t.saving_at_high_money,
             low_text: num(t.low_value),
             high_text: num(t.high_value),
         })
@@ -386,8 +375,8 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
         svg: plots::tornado(
             &Tornado {
                 title: "Total saving: one parameter at a time",
-                x_label: &desc("Total saving", "$"),
-                nominal: a.designs[a.nominal_optimum].nominal_total_saving_usd,
+                x_label: &desc("Total saving", a.currency.symbol()),
+                nominal: a.designs[a.nominal_optimum].nominal_total_saving_money,
                 bars: &bars,
                 low_label: "parameter at its 10th percentile",
                 high_label: "parameter at its 90th percentile",
@@ -405,7 +394,7 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
             .to_vec(),
         rows: vec![
             vec![
-                "fuel price [$/L]".into(),
+                format!("fuel price [{}/L]", a.currency.symbol()),
                 num(be.nominal_fuel_price_per_l),
                 opt(be.fuel_price_per_l),
                 "closed form (saving linear in the price)".into(),
@@ -416,7 +405,7 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
                 opt(be.battery_price_scale),
                 format!(
                     "closed form; bank price at break-even {}",
-                    usd(be.bank_price_usd_at_break_even)
+                    amount(be.bank_price_money_at_break_even, m)
                 ),
             ],
         ],
@@ -429,7 +418,7 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
             format!("{} ({} L/h)", num(be.idle.nominal_value), num(be.idle.idle_fuel_lph_nominal)),
             match (be.idle.value, be.idle.idle_fuel_lph_at_break_even) {
                 (Some(v), Some(r)) => format!("{} ({} L/h)", num(v), num(r)),
-                _ => format!("none in [{}, {}] (saving {} to {})", num(be.idle.bracket.0), num(be.idle.bracket.1), usd(be.idle.saving_at_bracket_usd.0), usd(be.idle.saving_at_bracket_usd.1)),
+                _ => format!("none in [{}, {}] (saving {} to {})", num(be.idle.bracket.0), num(be.idle.bracket.1), amount(be.idle.saving_at_bracket_money.0, m), amount(be.idle.saving_at_bracket_money.1, m)),
             },
             "scan and refine (4 rounds of 9 points); idle rate of the conventional van standing, no load".into(),
         ]);
@@ -446,12 +435,12 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
 /// `designs.csv`: one row per design.
 pub fn designs_csv(a: &Analysis) -> String {
     let mut s = String::from(
-        "design,bank,nominal_total_saving_usd,nominal_payback_years,nominal_feasible,mean_total_saving_usd,sd_total_saving_usd",
+        "design,bank,nominal_total_saving_money,nominal_payback_years,nominal_feasible,mean_total_saving_money,sd_total_saving_money",
     );
     for q in LEVELS {
-        let _ = write!(s, ",p{:02.0}_total_saving_usd", 100.0 * q);
+        let _ = write!(s, ",p{:02.0}_total_saving_money", 100.0 * q);
     }
-    s += ",cvar_total_saving_usd,p_payback_within_horizon,p10_payback_years,p50_payback_years,p90_payback_years,p_feasible\n";
+    s += ",cvar_total_saving_money,p_payback_within_horizon,p10_payback_years,p50_payback_years,p90_payback_years,p_feasible\n";
     let f = number;
     for d in &a.designs {
         let _ = write!(
@@ -459,19 +448,19 @@ pub fn designs_csv(a: &Analysis) -> String {
             "{},{},{},{},{},{},{}",
             d.design,
             d.bank,
-            f(d.nominal_total_saving_usd),
+            f(d.nominal_total_saving_money),
             f(d.nominal_payback_years),
             d.nominal_feasible,
-            f(d.mean_total_saving_usd),
-            f(d.sd_total_saving_usd)
+            f(d.mean_total_saving_money),
+            f(d.sd_total_saving_money)
         );
-        for q in d.quantiles_total_saving_usd {
+        for q in d.quantiles_total_saving_money {
             let _ = write!(s, ",{}", f(q));
         }
         let _ = writeln!(
             s,
             ",{},{},{},{},{},{}",
-            f(d.cvar_total_saving_usd),
+            f(d.cvar_total_saving_money),
             d.p_payback_within_horizon,
             f(d.quantiles_payback_years[0]),
             f(d.quantiles_payback_years[1]),
@@ -492,7 +481,10 @@ pub fn scenarios_csv(a: &Analysis) -> String {
     }
     for (i, _) in &rep {
         let l = &a.designs[*i].design;
-        let _ = write!(s, ",total_saving_usd[{l}],payback_years[{l}],feasible[{l}]");
+        let _ = write!(
+            s,
+            ",total_saving_money[{l}],payback_years[{l}],feasible[{l}]"
+        );
     }
     s.push('\n');
     let o = &a.outcomes;
@@ -512,7 +504,7 @@ pub fn scenarios_csv(a: &Analysis) -> String {
             let _ = write!(
                 s,
                 ",{},{},{}",
-                number(o.total_saving_usd[j]),
+                number(o.total_saving_money[j]),
                 number(p),
                 o.feasible[j]
             );

@@ -6,7 +6,7 @@
 //!   `S(p) = (F_conv − F_raps)·p·D − plug-in − initial − replacements`, so
 //!   `p* = (plug-in + initial + replacements) / ((F_conv − F_raps)·D)` with D the horizon's
 //!   days; replacements are 0 unless `economics.battery_replacement`).
-//! - Break-even battery price scale k on every bank's `price_usd` (closed form:
+//! - Break-even battery price scale k on every bank's `price_money` (closed form:
 //!   `S(k) = fuel saving − plug-in − (1 + r)·n·price·k·(1 + tax) − accessories − generator`,
 //!   r the replacements counted within the horizon).
 //! - Break-even idle fuel rate, through the parameter that sets it (default
@@ -37,9 +37,9 @@ pub struct Sensitivity {
     pub label: String,
     pub low_value: f64,
     pub high_value: f64,
-    pub saving_at_low_usd: f64,
-    pub saving_at_high_usd: f64,
-    pub swing_usd: f64,
+    pub saving_at_low_money: f64,
+    pub saving_at_high_money: f64,
+    pub swing_money: f64,
 }
 
 /// The saving's sensitivities for `design` (index into the nominal's designs).
@@ -88,12 +88,12 @@ pub fn one_at_a_time(
             label: p.label.clone(),
             low_value: lo,
             high_value: hi,
-            saving_at_low_usd: s[0],
-            saving_at_high_usd: s[1],
-            swing_usd: (s[1] - s[0]).abs(),
+            saving_at_low_money: s[0],
+            saving_at_high_money: s[1],
+            swing_money: (s[1] - s[0]).abs(),
         });
     }
-    out.sort_by(|a, b| b.swing_usd.total_cmp(&a.swing_usd));
+    out.sort_by(|a, b| b.swing_money.total_cmp(&a.swing_money));
     Ok(out)
 }
 
@@ -108,14 +108,14 @@ pub struct IdleBreakEven {
     pub idle_fuel_lph_nominal: f64,
     pub idle_fuel_lph_at_break_even: Option<f64>,
     /// The saving at the bracket's ends.
-    pub saving_at_bracket_usd: (f64, f64),
+    pub saving_at_bracket_money: (f64, f64),
 }
 
 /// Break-even values of the optimum.
 #[derive(Debug, Clone, Serialize)]
 pub struct BreakEven {
     pub design: String,
-    pub nominal_total_saving_usd: f64,
+    pub nominal_total_saving_money: f64,
     pub nominal_fuel_price_per_l: f64,
     /// None: the design saves no fuel, so no fuel price pays it back.
     pub fuel_price_per_l: Option<f64>,
@@ -123,7 +123,7 @@ pub struct BreakEven {
     /// generator even with free batteries (or the design has no battery cost).
     pub battery_price_scale: Option<f64>,
     #[serde(with = "nonfinite")]
-    pub bank_price_usd_at_break_even: f64,
+    pub bank_price_money_at_break_even: f64,
     pub idle: IdleBreakEven,
 }
 
@@ -189,7 +189,7 @@ pub fn break_even(
     let fuel_price = (litres_saved > 0.0)
         .then(|| (e.costs.plug_in + e.costs.initial + replacement) / litres_saved);
     let bank = &p.banks.bank[e.design.bank];
-    let battery = e.design.banks as f64 * bank.price_usd * (1.0 + econ.battery_tax);
+    let battery = e.design.banks as f64 * bank.price_money * (1.0 + econ.battery_tax);
     let fixed = e.costs.initial - battery;
     let scale = if battery > 0.0 {
         let k = (e.costs.fuel_saving - e.costs.plug_in - fixed) / (battery + replacement);
@@ -227,11 +227,11 @@ pub fn break_even(
     };
     Ok(BreakEven {
         design: d.label(&p.banks),
-        nominal_total_saving_usd: e.costs.total_saving,
+        nominal_total_saving_money: e.costs.total_saving,
         nominal_fuel_price_per_l: econ.fuel_price_per_l,
         fuel_price_per_l: fuel_price,
         battery_price_scale: scale,
-        bank_price_usd_at_break_even: scale.map(|k| k * bank.price_usd).unwrap_or(f64::NAN),
+        bank_price_money_at_break_even: scale.map(|k| k * bank.price_money).unwrap_or(f64::NAN),
         idle: IdleBreakEven {
             path: idle_path.into(),
             nominal_value,
@@ -239,7 +239,7 @@ pub fn break_even(
             value,
             idle_fuel_lph_nominal: idle_rate(p)?,
             idle_fuel_lph_at_break_even: value.map(at).transpose()?,
-            saving_at_bracket_usd: ends,
+            saving_at_bracket_money: ends,
         },
     })
 }

@@ -17,8 +17,10 @@ pub struct Chemistry {
     pub ocv_soc: Vec<f64>,
     /// OCV at those states of charge, V (for a bank of `nominal_v`).
     pub ocv_v: Vec<f64>,
-    /// Price of the accessories (charger, management, wiring), $.
-    pub accessories_usd: f64,
+    /// Price of the accessories (charger, management, wiring), in the run's money
+    /// (the shipped catalogue: CAD-2016; see `economics.hardware_price_factor`).
+    #[serde(alias = "accessories_usd")]
+    pub accessories_money: f64,
     /// Mass of the accessories, kg.
     pub accessories_kg: f64,
     /// Cycle-life curve: depths of discharge `DOD = 1 − SOC` at the bottom of a daily cycle,
@@ -70,8 +72,9 @@ pub struct Bank {
     pub capacity_ah: f64,
     /// Mass, kg.
     pub mass_kg: f64,
-    /// Price per bank before tax, $.
-    pub price_usd: f64,
+    /// Price per bank before tax (the shipped catalogue: CAD-2016).
+    #[serde(alias = "price_usd")]
+    pub price_money: f64,
     /// Maximum depth of discharge for a 5-year life (SOC floor = 1 − DOD_max).
     pub dod_max: f64,
     /// Maximum continuous discharge current, A (Table 4-3).

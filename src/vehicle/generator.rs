@@ -37,8 +37,9 @@ pub struct Generator {
     pub efficiency: Vec<f64>,
     /// Mass, kg (7).
     pub mass_kg: f64,
-    /// Price, $ (300).
-    pub price_usd: f64,
+    /// Price (300; the shipped presets: CAD-2016).
+    #[serde(alias = "price_usd")]
+    pub price_money: f64,
 }
 
 impl Generator {

@@ -239,7 +239,7 @@ fn parameter_errors() {
         "{}",
         set("vehicle.body.cargo_mass_kg=heavy")
     );
-    assert!(set("banks.bank.NOPE.price_usd=1").contains("no entry named `NOPE`"));
+    assert!(set("banks.bank.NOPE.price_money=1").contains("no entry named `NOPE`"));
     let e = set("economics.infeasible_penalty=-1");
     assert_eq!(
         e,

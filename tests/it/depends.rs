@@ -63,10 +63,10 @@ fn changes_name_catalogue_entries_and_ignore_the_preset_name() {
     let base = Params::defaults();
     let mut p = base.clone();
     p.vehicle.name = "other".into();
-    p.banks.bank[2].price_usd += 1.0;
+    p.banks.bank[2].price_money += 1.0;
     let c = changes(&base, &p);
     assert_eq!(c.len(), 1, "{c:?}");
-    assert_eq!(c[0].path, "banks.bank.EV12_8DA_A.price_usd");
+    assert_eq!(c[0].path, "banks.bank.EV12_8DA_A.price_money");
 }
 
 #[test]

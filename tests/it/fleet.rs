@@ -16,7 +16,7 @@ fn worked_example_resolves_and_streams() {
     assert_eq!(f.vehicles.len(), 6);
     assert_eq!(f.weighted_vehicles(), 1.0 + 1.0 + 1.0 + 12.0 + 4.5 + 3.0);
     assert_eq!(f.economics.fuel_price_per_l[&Fuel::Diesel], 1.62);
-    assert_eq!(f.economics.capital_budget_usd, Some(60000.0));
+    assert_eq!(f.economics.capital_budget_money, Some(60000.0));
     assert_eq!(f.economics.for_fuel(Fuel::Diesel).co2_kg_per_l, 2.69);
     let trucks = f.vehicles.iter().find(|v| v.id == "trucks").unwrap();
     assert_eq!(trucks.fuel, Fuel::Diesel);
@@ -234,7 +234,7 @@ fn generator_catalogue_loads_and_validates() {
             .to_string()
             .contains("belt_14v_250a")
     );
-    let entry = "[[generator]]\nname = \"g\"\ndrive = \"belt\"\nratio = 3.0\nlink_efficiency = 0.98\nbus_voltage_v = 14.0\nspeed_rpm = [0.0, 1000.0]\nmax_current_a = [0.0, 100.0]\nefficiency = [0.0, 0.6]\nmass_kg = 5.0\nprice_usd = 200.0\n";
+    let entry = "[[generator]]\nname = \"g\"\ndrive = \"belt\"\nratio = 3.0\nlink_efficiency = 0.98\nbus_voltage_v = 14.0\nspeed_rpm = [0.0, 1000.0]\nmax_current_a = [0.0, 100.0]\nefficiency = [0.0, 0.6]\nmass_kg = 5.0\nprice_money = 200.0\n";
     GeneratorCatalogue::parse("g.toml", entry).unwrap();
     let e = |t: &str| {
         GeneratorCatalogue::parse("g.toml", t)

@@ -19,7 +19,7 @@ pub const SMALL: &str = r#"
 name = "small"
 [economics]
 fuel_price_per_l = 2.5
-capital_budget_usd = 9000
+capital_budget_money = 9000
 [[vehicle]]
 id = "van"
 preset = "gmc_savana_2500"
@@ -42,7 +42,7 @@ pub const URBAN: &str = r#"
 name = "urban"
 [economics]
 fuel_price_per_l = 1.6
-capital_budget_usd = 12000
+capital_budget_money = 12000
 [[vehicle]]
 id = "u1"
 preset = "gmc_savana_2500"
@@ -74,7 +74,7 @@ pub fn grid() -> GridRequest {
     GridRequest {
         banks: vec!["EV12_8DA_A".into(), "GBS_100AH_4S".into()],
         soc_step: 0.1,
-        battery_budget_usd: 3000.0,
+        battery_budget_money: 3000.0,
         ..GridRequest::default()
     }
 }
@@ -149,17 +149,17 @@ fn per_vehicle_optima_match_design_by_design_evaluation() {
             .unwrap();
         let got = r.best.as_ref().expect("a feasible design");
         assert_eq!(got.design, best.0, "{}", r.id);
-        assert_eq!(got.cost_usd, best.1.mean_cost(), "{}", r.id);
+        assert_eq!(got.cost_money, best.1.mean_cost(), "{}", r.id);
         assert_eq!(
-            got.saving_usd,
-            s.survey.vehicles[v].conventional_cost_usd() - best.1.mean_cost()
+            got.saving_money,
+            s.survey.vehicles[v].conventional_cost_money() - best.1.mean_cost()
         );
     }
     // The standard pack: the largest Σ w·max(0, saving) with each vehicle's best option.
     let mut fleet_saving = vec![0.0; designs.grid.total as usize];
     for v in 0..fleet.vehicles.len() {
         let days = s.survey.vehicles[v].days;
-        let conv = s.survey.vehicles[v].conventional_cost_usd();
+        let conv = s.survey.vehicles[v].conventional_cost_money();
         let all = reference(&fleet, &designs, v);
         for j in 0..designs.count(v) as usize {
             let pick = all
@@ -183,12 +183,12 @@ fn per_vehicle_optima_match_design_by_design_evaluation() {
         best.map(|(i, _)| i as u64)
     );
     if let Some(st) = &s.standard {
-        assert!((st.saving_usd - best.unwrap().1).abs() < 1e-6 * st.saving_usd.abs().max(1.0));
+        assert!((st.saving_money - best.unwrap().1).abs() < 1e-6 * st.saving_money.abs().max(1.0));
     }
     // The plan stays within the budget; the totals add up.
-    assert!(s.plan.capex_usd <= 9000.0);
-    let plan_saving: f64 = s.plan.picks.iter().map(|p| p.saving_usd).sum();
-    assert!((plan_saving - s.plan.saving_usd).abs() < 1e-6);
+    assert!(s.plan.capex_money <= 9000.0);
+    let plan_saving: f64 = s.plan.picks.iter().map(|p| p.saving_money).sum();
+    assert!((plan_saving - s.plan.saving_money).abs() < 1e-6);
 }
 
 #[test]
@@ -206,11 +206,11 @@ fn a_single_days_break_even_is_the_case_studys() {
     let case = cases::case(&fleet, &day, 0).unwrap();
     let e = sim::evaluate(&case, &b.design);
     assert_eq!(
-        b.break_even_usd_per_l,
+        b.break_even_money_per_l,
         raps::study::break_even_fuel_price(&e, &case.params.economics)
     );
-    assert_eq!(b.capex_usd, e.costs.initial);
-    assert_eq!(b.cost_usd, e.costs.objective);
+    assert_eq!(b.capex_money, e.costs.initial);
+    assert_eq!(b.cost_money, e.costs.objective);
 }
 
 #[test]
@@ -225,7 +225,7 @@ fn days_carry_their_cargo_and_the_generator_option() {
     assert_eq!(c0.params.vehicle.body.cargo_mass_kg, 300.0);
     assert_eq!(c1.params.vehicle.body.cargo_mass_kg, 700.0);
     assert_eq!((c0.generator_id, c1.generator_id), (0, 1));
-    assert_eq!(c1.params.vehicle.generator.price_usd, 450.0);
+    assert_eq!(c1.params.vehicle.generator.price_money, 450.0);
     // Heavier cargo burns more fuel on the same route.
     let c1_own = cases::case(&fleet, &days[1], 0).unwrap();
     assert!(c1_own.conventional.fuel_l > c0.conventional.fuel_l);
@@ -273,7 +273,7 @@ fn a_feasible_share_below_one_admits_more_designs() {
     );
     for (a, b) in strict.vehicles.iter().zip(&loose.vehicles) {
         let (ja, jb) = (a.best.as_ref().unwrap(), b.best.as_ref().unwrap());
-        assert!(jb.cost_usd <= ja.cost_usd, "{}", a.id);
+        assert!(jb.cost_money <= ja.cost_money, "{}", a.id);
         assert!(jb.feasible_share >= 0.5);
     }
     let bad = AnalysisConfig {
@@ -354,7 +354,7 @@ fn refinement_runs_ga_and_sa_with_the_generator_as_a_gene() {
         );
     }
     let opt = s.vehicles[0].optimum().unwrap();
-    assert!(opt.cost_usd <= s.vehicles[0].best.as_ref().unwrap().cost_usd);
+    assert!(opt.cost_money <= s.vehicles[0].best.as_ref().unwrap().cost_money);
 }
 
 #[test]

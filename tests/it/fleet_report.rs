@@ -103,8 +103,8 @@ fn fleet_report_is_complete_and_renders_in_chromium() {
     let header: Vec<&str> = vehicles.lines().next().unwrap().split(',').collect();
     for h in [
         "idle_share",
-        "capex_usd",
-        "saving_usd",
+        "capex_money",
+        "saving_money",
         "payback_years",
         "km_per_day",
     ] {
@@ -114,7 +114,7 @@ fn fleet_report_is_complete_and_renders_in_chromium() {
     let params: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("params.json")).unwrap()).unwrap();
     assert_eq!(params["config"]["feasible_share"], 1.0);
-    assert_eq!(params["budget_usd"], 12000.0);
+    assert_eq!(params["budget_money"], 12000.0);
     // A second run replaces the report; a folder raps did not write is refused before any
     // work, and so are bad flags.
     assert!(fleet_run(&m, &out, &[]).status.success());

@@ -372,7 +372,7 @@ fn set_spec() -> impl Strategy<Value = String> {
         "vehicle.generator.efficiency",
         "vehicle.control.soc_initial",
         "vehicle.name",
-        "banks.bank.EV12_140X.price_usd",
+        "banks.bank.EV12_140X.price_money",
         "banks.bank.ALM12V7.chemistry",
         "banks.bank.GBS_100AH_4S.name",
         "banks.bank",

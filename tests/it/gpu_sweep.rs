@@ -51,7 +51,7 @@ fn gpu_sweep_best_matches_cpu_sweep_best() {
                 let n = b.min_banks(case.peak_service_w);
                 (
                     n,
-                    default_max_banks(b.price_usd, p.economics.battery_tax, 5000.0, n),
+                    default_max_banks(b.price_money, p.economics.battery_tax, 5000.0, n),
                 )
             })
             .collect(),

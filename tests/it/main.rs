@@ -29,6 +29,7 @@ mod gpx;
 mod ledger;
 mod log_clocks;
 mod logs;
+mod money;
 mod multi_case;
 mod optim;
 mod options;

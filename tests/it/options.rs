@@ -202,7 +202,7 @@ fn battery_replacement_is_off_by_default_and_priced_when_on() {
     // Off: the thesis's J; on: J and the investment carry the replacement packs.
     assert_eq!(a.costs.replacement, 0.0);
     assert!((a.costs.objective - (a.costs.fuel + a.costs.plug_in + a.costs.initial)).abs() < 1e-6);
-    let pack = 1.13 * off.params.banks.bank[d.bank].price_usd;
+    let pack = 1.13 * off.params.banks.bank[d.bank].price_money;
     let extra = b.battery_replacements as f64 * pack;
     assert!((b.costs.replacement - extra).abs() < 1e-9);
     assert!((b.costs.objective - a.costs.objective - extra).abs() < 1e-6);

@@ -37,12 +37,12 @@ fn json_carries_units_flag_names_and_explicit_infinities() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let r = &v["raps"];
     for key in [
-        "initial_usd",
-        "plug_in_usd",
-        "fuel_usd",
-        "fuel_saving_usd",
-        "total_saving_usd",
-        "objective_usd",
+        "initial_money",
+        "plug_in_money",
+        "fuel_money",
+        "fuel_saving_money",
+        "total_saving_money",
+        "objective_money",
         "payback_years",
     ] {
         assert!(

@@ -60,7 +60,7 @@ fn errors_name_the_override_flag_or_file_line() {
     );
     // A value from a user file: its line and field.
     let dir = tempfile::tempdir().unwrap();
-    let text = raps::params::BANKS.replacen("price_usd = 585.0", "price_usd = -585.0", 1);
+    let text = raps::params::BANKS.replacen("price_money = 585.0", "price_money = -585.0", 1);
     let line = text.lines().position(|l| l.contains("-585.0")).unwrap() + 1;
     let f = write(dir.path(), "banks.toml", &text);
     let err = Params::load(&ParamSources {
@@ -72,14 +72,14 @@ fn errors_name_the_override_flag_or_file_line() {
     assert_eq!(
         err,
         format!(
-            "{}:{line}: field `bank.EV12_180X.price_usd`: expected a finite number ≥ 0, found -585",
+            "{}:{line}: field `bank.EV12_180X.price_money`: expected a finite number ≥ 0, found -585",
             f.display()
         )
     );
     // The same value fixed by --set is accepted: the override wins.
     Params::load(&ParamSources {
         banks: Some(f.display().to_string()),
-        set: vec!["banks.bank.EV12_180X.price_usd=585".into()],
+        set: vec!["banks.bank.EV12_180X.price_money=585".into()],
         ..Default::default()
     })
     .unwrap();
@@ -137,7 +137,7 @@ fn every_parameter_has_a_physical_range() {
             "never decreasing",
         ),
         (
-            "banks.chemistry.lead_acid.accessories_usd=-1",
+            "banks.chemistry.lead_acid.accessories_money=-1",
             "a finite number ≥ 0, found -1",
         ),
         (
@@ -181,7 +181,7 @@ fn json_and_exported_presets_load_back_identically() {
     let loaded = Params::load(&ParamSources {
         vehicle: at("gmc_savana_2500.toml"),
         banks: at("banks.toml"),
-        economics: at("economics.toml"),
+        economics: at("thesis_ontario_2016.toml"),
         ..Default::default()
     })
     .unwrap();

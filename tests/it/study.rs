@@ -240,7 +240,7 @@ fn report_renders_markdown_html_svgs_and_csvs() {
     assert_eq!(optima.lines().count(), 1 + s.cycles.len() * (6 * 3 + 2));
     let header = optima.lines().next().unwrap();
     for field in [
-        "initial_cost_usd",
+        "initial_cost_money",
         "payback_years",
         "fuel_l_per_day",
         "plug_in_kwh_per_day",
@@ -256,8 +256,8 @@ fn report_renders_markdown_html_svgs_and_csvs() {
         1 + raps::study::depends::Factor::one_at_a_time().len() + raps::study::depends::CHAIN.len();
     assert_eq!(depends.lines().count(), 1 + s.cycles.len() * per_day);
     for field in [
-        "total_saving_usd",
-        "delta_total_saving_usd",
+        "total_saving_money",
+        "delta_total_saving_money",
         "idle_fuel_l_per_h",
         "pays_back",
     ] {

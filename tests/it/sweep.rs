@@ -383,7 +383,7 @@ fn sweep_best_is_the_minimum_of_all_rows() {
         .headers()
         .unwrap()
         .iter()
-        .position(|h| h == "objective_usd")
+        .position(|h| h == "objective_money")
         .unwrap();
     let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
     for (c, info) in s.cycles.iter().enumerate() {
@@ -444,14 +444,14 @@ fn grid_requests_are_checked() {
     );
     assert!(
         err(GridRequest {
-            battery_budget_usd: -1.0,
+            battery_budget_money: -1.0,
             ..base.clone()
         })
         .starts_with("--battery-budget")
     );
     assert!(
         err(GridRequest {
-            battery_budget_usd: f64::NAN,
+            battery_budget_money: f64::NAN,
             ..base.clone()
         })
         .starts_with("--battery-budget")

@@ -36,7 +36,7 @@ low = 3
 mode = 5
 high = 8
 [[parameter]]
-path = "vehicle.generator.price_usd"
+path = "vehicle.generator.price_money"
 dist = "uniform"
 low = 200
 high = 500
@@ -74,6 +74,10 @@ fn request(text: &str, scenarios: usize) -> Request {
         service: raps::cycle::ServiceLoad::default_reefer(),
         dists: dist::parse("d.toml", text, &p).unwrap(),
         designs: DesignChoice::List(designs(&p)),
+        optimum_grid: raps::sweep::GridRequest {
+            soc_step: 0.1,
+            ..Default::default()
+        },
         mc: McConfig {
             scenarios,
             seed: 3,
@@ -117,7 +121,7 @@ fn vehicle_scenarios_are_multi_case_batches_matching_the_reference() {
         for (d, design) in ds.iter().enumerate() {
             let e = sim::evaluate(&case, design);
             assert_eq!(
-                a.outcomes.total_saving_usd[s * ds.len() + d],
+                a.outcomes.total_saving_money[s * ds.len() + d],
                 e.costs.total_saving
             );
             assert_eq!(a.outcomes.feasible[s * ds.len() + d], e.feasible);
@@ -125,7 +129,7 @@ fn vehicle_scenarios_are_multi_case_batches_matching_the_reference() {
     }
     // Deterministic for a seed.
     let b = uncertainty::analyse(&req, &mut ev, &mut ()).unwrap();
-    assert_eq!(a.outcomes.total_saving_usd, b.outcomes.total_saving_usd);
+    assert_eq!(a.outcomes.total_saving_money, b.outcomes.total_saving_money);
     assert!(a.verdict.starts_with("In ") && a.verdict.contains("scenarios"));
     assert_eq!(a.sensitivities.len(), 2);
 }
@@ -163,8 +167,15 @@ fn check_break_even(base: &[&str]) -> uncertainty::Analysis {
             .iter()
             .find(|b| &b.name == name)
             .unwrap()
-            .price_usd;
-        assert!(saving(vec![format!("banks.bank.{name}.price_usd={:?}", price * k)]).abs() < 1e-6);
+            .price_money;
+        assert!(
+            saving(vec![format!(
+                "banks.bank.{name}.price_money={:?}",
+                price * k
+            )])
+            .abs()
+                < 1e-6
+        );
     }
     // T_R: a scan-and-refine root, good to the refinement's resolution.
     if let Some(t) = be.idle.value {
@@ -178,7 +189,7 @@ fn check_break_even(base: &[&str]) -> uncertainty::Analysis {
         let positive = (0..n)
             .filter(|&k| {
                 let j = k * a.outcomes.designs + d;
-                a.outcomes.feasible[j] && a.outcomes.total_saving_usd[j] > 0.0
+                a.outcomes.feasible[j] && a.outcomes.total_saving_money[j] > 0.0
             })
             .count() as f64
             / n as f64;
@@ -272,4 +283,39 @@ fn distribution_errors_name_file_line_and_field() {
         let e = dist::parse("d.toml", text, &p).unwrap_err().to_string();
         assert!(e.starts_with(want), "{e} (wanted {want})");
     }
+}
+
+/// The nominal optimum is the grid's optimum on the same case, not the best of the analysed
+/// designs: here none of the three listed designs is it, and the analysis adds it.
+#[test]
+fn the_nominal_optimum_is_the_grid_optimum() {
+    let req = request(PRICES, 8);
+    let p = Params::defaults();
+    let mut ev = crate::common::cpu(Some(2));
+    let a = uncertainty::analyse(&req, &mut ev, &mut ()).unwrap();
+    // The grid's optimum by brute force over the same grid and case.
+    let case = Case::new(p.clone(), req.cycle.clone(), req.service.clone()).unwrap();
+    let gr = req
+        .optimum_grid
+        .grid(&p.banks, p.economics.battery_tax, case.peak_service_w)
+        .unwrap();
+    let all = gr.designs(0..gr.total);
+    let best = all
+        .iter()
+        .map(|d| sim::evaluate(&case, d))
+        .filter(|e| e.feasible)
+        .min_by(|x, y| x.costs.objective.total_cmp(&y.costs.objective))
+        .unwrap();
+    let listed = designs(&p);
+    assert!(
+        !listed.contains(&best.design),
+        "the test needs an optimum not listed"
+    );
+    let got = Design::parse(&a.designs[a.nominal_optimum].design, &p.banks).unwrap();
+    assert_eq!(got, best.design);
+    assert_eq!(a.designs.len(), listed.len() + 1);
+    assert!(
+        (a.designs[a.nominal_optimum].nominal_total_saving_money - best.costs.total_saving).abs()
+            < 1e-6
+    );
 }

@@ -40,7 +40,7 @@ impl GridArgs {
         GridRequest {
             banks: self.banks.clone(),
             soc_step: self.soc_step,
-            battery_budget_usd: self.battery_budget,
+            battery_budget_money: self.battery_budget,
             banks_max: self.banks_max,
             ..GridRequest::default()
         }
@@ -91,7 +91,7 @@ pub struct RunArgs {
     /// Capex–saving options per vehicle for the budget plan (1 to 255).
     #[arg(long, default_value_t = 6)]
     pub options: usize,
-    /// Capital budget, $ (default: the manifest's `capital_budget_usd`).
+    /// Capital budget, $ (default: the manifest's `capital_budget_money`).
     #[arg(long, value_name = "USD", allow_negative_numbers = true)]
     pub budget: Option<f64>,
     /// Refine each vehicle's optimum by GA and SA over all its days (holds one vehicle's
@@ -121,7 +121,7 @@ impl RunArgs {
                 }
             }),
             refined: self.refine,
-            budget_usd: self.budget,
+            budget_money: self.budget,
             engine: self.eval.engine(),
         }
     }

@@ -123,7 +123,7 @@ impl Consumer for Accumulator<'_> {
         let count = self.designs.count(v);
         let options = self.fleet.vehicles[v].generators.len();
         let w = self.fleet.vehicles[v].weight;
-        let conv = self.survey.vehicles[v].conventional_cost_usd();
+        let conv = self.survey.vehicles[v].conventional_cost_money();
         let mut r = bare_result(self.fleet, self.survey, v, count);
         let mut best: Option<(usize, u64, crate::optim::Score)> = None;
         let mut candidates = Vec::new();
@@ -173,7 +173,7 @@ impl Consumer for Accumulator<'_> {
             .iter()
             .map(|&(g, j)| {
                 let s = &sums[(g as u64 * count + j) as usize];
-                (s.initial_usd, conv - s.mean_cost(), g, j)
+                (s.initial_money, conv - s.mean_cost(), g, j)
             })
             .collect();
         front.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.total_cmp(&a.1)));
@@ -265,7 +265,7 @@ impl Consumer for StandardPass<'_> {
                 );
                 StandardVehicle {
                     available: true,
-                    equipped: d.feasible && d.saving_usd > 0.0,
+                    equipped: d.feasible && d.saving_money > 0.0,
                     design: Some(d),
                 }
             }

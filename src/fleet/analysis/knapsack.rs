@@ -33,8 +33,8 @@ pub const SINGLES: u64 = 32;
 /// One option of a group: capex and saving of the whole group, and what it is.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Choice {
-    pub capex_usd: f64,
-    pub saving_usd: f64,
+    pub capex_money: f64,
+    pub saving_money: f64,
     /// Which of the vehicle's options.
     pub option: usize,
 }
@@ -62,8 +62,8 @@ pub fn groups_of(vehicle: usize, weight: f64, options: &[(f64, f64)]) -> Vec<Gro
             .iter()
             .enumerate()
             .map(|(option, &(c, s))| Choice {
-                capex_usd: c * units,
-                saving_usd: s * units,
+                capex_money: c * units,
+                saving_money: s * units,
                 option,
             })
             .collect(),
@@ -88,9 +88,9 @@ pub fn groups_of(vehicle: usize, weight: f64, options: &[(f64, f64)]) -> Vec<Gro
 /// What [`solve`] found.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Solution {
-    pub budget_usd: f64,
+    pub budget_money: f64,
     /// Dollars per capex unit.
-    pub resolution_usd: f64,
+    pub resolution_money: f64,
     /// Best saving for a budget of `b` units, `b = 0..=states`.
     #[serde(skip)]
     pub best: Vec<f64>,
@@ -104,8 +104,8 @@ pub struct Solution {
 /// A plan: which choice each equipped group takes.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Plan {
-    pub capex_usd: f64,
-    pub saving_usd: f64,
+    pub capex_money: f64,
+    pub saving_money: f64,
     /// `(group, choice)` of every equipped group, in group order.
     pub picks: Vec<(Group, Choice)>,
 }
@@ -114,29 +114,29 @@ pub struct Plan {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FrontierPoint {
     /// The budget (in whole units of the resolution) from which this saving is reached, $.
-    pub budget_usd: f64,
+    pub budget_money: f64,
     /// Capex of the plan, $.
-    pub capex_usd: f64,
-    pub saving_usd: f64,
+    pub capex_money: f64,
+    pub saving_money: f64,
     /// Vehicles equipped.
     pub vehicles: f64,
 }
 
-/// Dollars per capex unit for `budget_usd` and `groups` groups (module documentation).
-pub fn resolution(budget_usd: f64, groups: usize) -> f64 {
-    let mut r = (budget_usd / MAX_STATES as f64).ceil().max(1.0);
-    let states = |r: f64| (budget_usd / r).floor() as u64 + 1;
+/// Dollars per capex unit for `budget_money` and `groups` groups (module documentation).
+pub fn resolution(budget_money: f64, groups: usize) -> f64 {
+    let mut r = (budget_money / MAX_STATES as f64).ceil().max(1.0);
+    let states = |r: f64| (budget_money / r).floor() as u64 + 1;
     while states(r) * groups.max(1) as u64 > MAX_TABLE {
         r = (r * 1.25).ceil();
     }
     r
 }
 
-/// Solves the knapsack for `groups` within `budget_usd` (finite, ≥ 0). Choices with no
+/// Solves the knapsack for `groups` within `budget_money` (finite, ≥ 0). Choices with no
 /// positive saving are never taken.
-pub fn solve(groups: Vec<Group>, budget_usd: f64) -> Solution {
-    let r = resolution(budget_usd, groups.len());
-    let states = (budget_usd / r).floor() as usize;
+pub fn solve(groups: Vec<Group>, budget_money: f64) -> Solution {
+    let r = resolution(budget_money, groups.len());
+    let states = (budget_money / r).floor() as usize;
     let mut best = vec![0.0f64; states + 1];
     let mut choice = Vec::with_capacity(groups.len());
     for g in &groups {
@@ -145,9 +145,15 @@ pub fn solve(groups: Vec<Group>, budget_usd: f64) -> Solution {
             .choices
             .iter()
             .enumerate()
-            .filter(|(_, c)| c.saving_usd > 0.0 && c.capex_usd.is_finite())
+            .filter(|(_, c)| c.saving_money > 0.0 && c.capex_money.is_finite())
             .take(255)
-            .map(|(k, c)| ((c.capex_usd / r).ceil() as usize, c.saving_usd, k as u8 + 1))
+            .map(|(k, c)| {
+                (
+                    (c.capex_money / r).ceil() as usize,
+                    c.saving_money,
+                    k as u8 + 1,
+                )
+            })
             .collect();
         // Backwards over budgets: each group is used at most once.
         for b in (0..=states).rev() {
@@ -163,8 +169,8 @@ pub fn solve(groups: Vec<Group>, budget_usd: f64) -> Solution {
         choice.push(row);
     }
     Solution {
-        budget_usd,
-        resolution_usd: r,
+        budget_money,
+        resolution_money: r,
         best,
         choice,
         groups,
@@ -185,14 +191,14 @@ impl Solution {
             let k = row[b];
             if k > 0 {
                 let c = g.choices[k as usize - 1];
-                b -= (c.capex_usd / self.resolution_usd).ceil() as usize;
+                b -= (c.capex_money / self.resolution_money).ceil() as usize;
                 picks.push((g.clone(), c));
             }
         }
         picks.reverse();
         Plan {
-            capex_usd: picks.iter().map(|(_, c)| c.capex_usd).sum(),
-            saving_usd: picks.iter().map(|(_, c)| c.saving_usd).sum(),
+            capex_money: picks.iter().map(|(_, c)| c.capex_money).sum(),
+            saving_money: picks.iter().map(|(_, c)| c.saving_money).sum(),
             picks,
         }
     }
@@ -210,9 +216,9 @@ impl Solution {
             if v > last {
                 let p = self.plan_at(b);
                 out.push(FrontierPoint {
-                    budget_usd: b as f64 * self.resolution_usd,
-                    capex_usd: p.capex_usd,
-                    saving_usd: p.saving_usd,
+                    budget_money: b as f64 * self.resolution_money,
+                    capex_money: p.capex_money,
+                    saving_money: p.saving_money,
                     vehicles: p.picks.iter().map(|(g, _)| g.units).sum(),
                 });
                 last = v;
@@ -233,8 +239,8 @@ mod tests {
             };
             let mut best = go(rest, left);
             for c in &g.choices {
-                if c.capex_usd <= left && c.saving_usd > 0.0 {
-                    best = best.max(c.saving_usd + go(rest, left - c.capex_usd));
+                if c.capex_money <= left && c.saving_money > 0.0 {
+                    best = best.max(c.saving_money + go(rest, left - c.capex_money));
                 }
             }
             best
@@ -253,8 +259,8 @@ mod tests {
                     units: 1.0,
                     choices: (0..rng.random_range(1..4))
                         .map(|option| Choice {
-                            capex_usd: rng.random_range(1..60) as f64,
-                            saving_usd: rng.random_range(-10..100) as f64,
+                            capex_money: rng.random_range(1..60) as f64,
+                            saving_money: rng.random_range(-10..100) as f64,
                             option,
                         })
                         .collect(),
@@ -263,9 +269,9 @@ mod tests {
             let budget = rng.random_range(0..150) as f64;
             let s = solve(groups.clone(), budget);
             let p = s.plan();
-            assert_eq!(p.saving_usd, brute(&groups, budget));
-            assert!(p.capex_usd <= budget);
-            assert_eq!(s.best[s.states()], p.saving_usd);
+            assert_eq!(p.saving_money, brute(&groups, budget));
+            assert!(p.capex_money <= budget);
+            assert_eq!(s.best[s.states()], p.saving_money);
         }
     }
 

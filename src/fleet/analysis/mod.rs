@@ -50,7 +50,7 @@ pub struct AnalysisConfig {
     pub refine: Option<refine::RefineConfig>,
     pub refined: bool,
     /// The capital budget, $, replacing the manifest's.
-    pub budget_usd: Option<f64>,
+    pub budget_money: Option<f64>,
     pub engine: EngineConfig,
 }
 
@@ -62,7 +62,7 @@ impl Default for AnalysisConfig {
             options: 6,
             refine: None,
             refined: false,
-            budget_usd: None,
+            budget_money: None,
             engine: EngineConfig::default(),
         }
     }
@@ -88,7 +88,7 @@ impl AnalysisConfig {
                 ),
             ));
         }
-        if let Some(b) = self.budget_usd
+        if let Some(b) = self.budget_money
             && !(b.is_finite() && (0.0..=1e12).contains(&b))
         {
             return Err(InputError::value(
@@ -194,13 +194,17 @@ pub struct Landscape {
 pub struct CountSaving {
     pub bank: String,
     pub banks: u32,
-    pub saving_usd: f64,
+    pub saving_money: f64,
 }
 
 /// Everything the fleet analyses found.
 #[derive(Debug, Clone, Serialize)]
 pub struct FleetStudy {
     pub name: String,
+    /// The currency and price year of every amount (`CAD-2016`), and the economics preset
+    /// or file they come from.
+    pub currency: crate::econ::Money,
+    pub economics: String,
     pub manifest: String,
     pub config: AnalysisConfig,
     pub survey: Survey,
@@ -217,9 +221,9 @@ pub struct FleetStudy {
     /// Horizon, years, and working days per year.
     pub horizon_years: f64,
     pub days_per_year: f64,
-    /// Fuel price of each fuel the fleet burns, $/L.
+    /// Fuel price of each fuel the fleet burns, money/L.
     pub fuel_prices: Vec<(String, f64)>,
-    pub electricity_usd_per_kwh: f64,
+    pub electricity_money_per_kwh: f64,
     /// What evaluated, and how fast.
     pub source: String,
     pub stats: EngineStats,
@@ -311,7 +315,7 @@ pub fn run(
                     &survey.vehicles[v],
                     v,
                     cfg.feasible_share,
-                    best.cost_usd,
+                    best.cost_money,
                     rc,
                     ev,
                 )?;
@@ -333,11 +337,13 @@ pub fn run(
         &sums,
         standard.as_ref(),
     );
-    let budget = cfg.budget_usd.or(fleet.economics.capital_budget_usd);
+    let budget = cfg.budget_money.or(fleet.economics.capital_budget_money);
     let plan = totals::budget(&vehicles, budget);
     let totals = totals::totals(fleet, &vehicles, standard.as_ref(), &plan);
     Ok(FleetStudy {
         name: fleet.name.clone(),
+        currency: fleet.economics.base.money(),
+        economics: fleet.economics.base_name.clone(),
         manifest: fleet.file.clone(),
         config: AnalysisConfig {
             refined: cfg.refine.is_some(),
@@ -360,7 +366,7 @@ pub fn run(
             .filter(|f| fleet.vehicles.iter().any(|v| v.fuel == **f))
             .map(|f| (f.as_str().to_string(), fleet.economics.fuel_price_per_l[f]))
             .collect(),
-        electricity_usd_per_kwh: fleet.economics.electricity_price_per_kwh,
+        electricity_money_per_kwh: fleet.economics.electricity_price_per_kwh,
         source: source.describe(),
         stats,
         seconds: started.elapsed().as_secs_f64(),
@@ -380,22 +386,22 @@ fn standard_of(
 ) -> Standard {
     let d = designs.grid.design(index);
     let w = |v: usize| fleet.vehicles[v].weight;
-    let saving_usd = per_vehicle
+    let saving_money = per_vehicle
         .iter()
         .enumerate()
         .filter(|(_, s)| s.equipped)
-        .filter_map(|(v, s)| s.design.as_ref().map(|d| w(v) * d.saving_usd))
+        .filter_map(|(v, s)| s.design.as_ref().map(|d| w(v) * d.saving_money))
         .sum();
-    let optimum_saving_usd = vehicles
+    let optimum_saving_money = vehicles
         .iter()
         .filter(|r| r.worth_equipping())
-        .filter_map(|r| r.optimum().map(|b| r.weight * b.saving_usd))
+        .filter_map(|r| r.optimum().map(|b| r.weight * b.saving_money))
         .sum();
-    let conventional_cost_usd = survey
+    let conventional_cost_money = survey
         .vehicles
         .iter()
         .enumerate()
-        .map(|(v, s)| w(v) * s.conventional_cost_usd())
+        .map(|(v, s)| w(v) * s.conventional_cost_money())
         .sum();
     Standard {
         index,
@@ -404,9 +410,9 @@ fn standard_of(
         soc_low: d.soc_low,
         soc_high: d.soc_high,
         vehicles: per_vehicle,
-        saving_usd,
-        optimum_saving_usd,
-        conventional_cost_usd,
+        saving_money,
+        optimum_saving_money,
+        conventional_cost_money,
     }
 }
 
@@ -423,7 +429,7 @@ fn landscapes(
         .vehicles
         .iter()
         .zip(&fleet.vehicles)
-        .map(|(s, v)| v.weight * s.conventional_cost_usd())
+        .map(|(s, v)| v.weight * s.conventional_cost_money())
         .sum();
     let g = &designs.grid;
     let mut by_count = Vec::new();
@@ -431,12 +437,12 @@ fn landscapes(
         for n in b.n_min..=b.n_max {
             let start = b.first + (n - b.n_min) as u64 * b.pairs;
             let best = (start..start + b.pairs)
-                .map(|i| sums.saving_usd[i as usize])
+                .map(|i| sums.saving_money[i as usize])
                 .fold(0.0, f64::max);
             by_count.push(CountSaving {
                 bank: bank_names[b.bank].clone(),
                 banks: n,
-                saving_usd: best,
+                saving_money: best,
             });
         }
     }
@@ -454,7 +460,7 @@ fn landscapes(
             let at = start as usize + k;
             if i < lows.len() && j < highs.len() {
                 cells[j][i] = Some(if sums.feasible[at] > 0.0 {
-                    Some(conv - sums.saving_usd[at])
+                    Some(conv - sums.saving_money[at])
                 } else {
                     None
                 });

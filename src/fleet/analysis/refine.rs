@@ -101,7 +101,7 @@ pub fn refine(
         best.push(o?.best);
     }
     let judged = judge(fleet, v, survey, share, &refs, &best, problem.evaluator)?;
-    let gap = |d: &DesignSummary| (d.cost_usd - grid_cost) / grid_cost;
+    let gap = |d: &DesignSummary| (d.cost_money - grid_cost) / grid_cost;
     Ok(Some(Refined {
         ga_gap: gap(&judged[0]),
         sa_gap: gap(&judged[1]),

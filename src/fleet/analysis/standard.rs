@@ -25,7 +25,7 @@ use serde::Serialize;
 #[derive(Debug, Clone, PartialEq)]
 pub struct StandardSums {
     /// Σ w · max(0, saving) over vehicles where the pack is feasible, $.
-    pub saving_usd: Vec<f64>,
+    pub saving_money: Vec<f64>,
     /// Σ w of the vehicles it saves money on.
     pub equipped: Vec<f64>,
     /// Σ w of the vehicles on which it is feasible.
@@ -36,7 +36,7 @@ impl StandardSums {
     pub fn new(designs: u64) -> StandardSums {
         let n = designs as usize;
         StandardSums {
-            saving_usd: vec![0.0; n],
+            saving_money: vec![0.0; n],
             equipped: vec![0.0; n],
             feasible: vec![0.0; n],
         }
@@ -46,12 +46,12 @@ impl StandardSums {
     /// saves `saving`.
     pub fn add(&mut self, index: u64, w: f64, feasible: bool, saving: f64) {
         let i = index as usize;
-        if i >= self.saving_usd.len() || !feasible {
+        if i >= self.saving_money.len() || !feasible {
             return;
         }
         self.feasible[i] += w;
         if saving > 0.0 {
-            self.saving_usd[i] += w * saving;
+            self.saving_money[i] += w * saving;
             self.equipped[i] += w;
         }
     }
@@ -59,8 +59,8 @@ impl StandardSums {
     /// The pack with the largest fleet saving (the lowest index among equals), if any saves.
     pub fn best(&self) -> Option<u64> {
         let mut best: Option<usize> = None;
-        for (i, &s) in self.saving_usd.iter().enumerate() {
-            if s > 0.0 && best.is_none_or(|b| s > self.saving_usd[b]) {
+        for (i, &s) in self.saving_money.iter().enumerate() {
+            if s > 0.0 && best.is_none_or(|b| s > self.saving_money[b]) {
                 best = Some(i);
             }
         }
@@ -91,23 +91,23 @@ pub struct Standard {
     /// Per vehicle entry, in manifest order.
     pub vehicles: Vec<StandardVehicle>,
     /// Fleet saving over the horizon with the standard where it pays, $.
-    pub saving_usd: f64,
+    pub saving_money: f64,
     /// The same with each vehicle's own optimum where it pays, $.
-    pub optimum_saving_usd: f64,
+    pub optimum_saving_money: f64,
     /// Σ w conventional cost over the horizon (the fleet's J without RAPS), $.
-    pub conventional_cost_usd: f64,
+    pub conventional_cost_money: f64,
 }
 
 impl Standard {
     /// What standardising costs over the horizon: the saving given up, $.
-    pub fn cost_usd(&self) -> f64 {
-        self.optimum_saving_usd - self.saving_usd
+    pub fn cost_money(&self) -> f64 {
+        self.optimum_saving_money - self.saving_money
     }
 
     /// The cost as a share of the per-vehicle optima's saving.
     pub fn cost_share_of_saving(&self) -> f64 {
-        if self.optimum_saving_usd > 0.0 {
-            self.cost_usd() / self.optimum_saving_usd
+        if self.optimum_saving_money > 0.0 {
+            self.cost_money() / self.optimum_saving_money
         } else {
             0.0
         }
@@ -115,8 +115,8 @@ impl Standard {
 
     /// The cost as a share of the fleet's total J with per-vehicle optima.
     pub fn cost_share_of_j(&self) -> f64 {
-        let j = self.conventional_cost_usd - self.optimum_saving_usd;
-        if j > 0.0 { self.cost_usd() / j } else { 0.0 }
+        let j = self.conventional_cost_money - self.optimum_saving_money;
+        if j > 0.0 { self.cost_money() / j } else { 0.0 }
     }
 
     /// `2 × EV12_8DA_A (SOC 0.70–0.76)`.

@@ -27,8 +27,8 @@ pub struct Pick {
     pub units: f64,
     pub design: DesignSummary,
     /// For all `units` vehicles, $.
-    pub capex_usd: f64,
-    pub saving_usd: f64,
+    pub capex_money: f64,
+    pub saving_money: f64,
 }
 
 /// The plan under the budget.
@@ -36,38 +36,40 @@ pub struct Pick {
 pub struct Budget {
     /// The budget, $ (`None`: the manifest gives none; the plan is then every vehicle worth
     /// equipping).
-    pub budget_usd: Option<f64>,
+    pub budget_money: Option<f64>,
     /// The largest budget of the curve, $: the budget or what the best option of every
     /// vehicle costs, whichever is larger.
-    pub solved_usd: f64,
-    pub resolution_usd: f64,
+    pub solved_money: f64,
+    pub resolution_money: f64,
     /// In retrofit order (saving per dollar, highest first).
     pub picks: Vec<Pick>,
-    pub capex_usd: f64,
-    pub saving_usd: f64,
+    pub capex_money: f64,
+    pub saving_money: f64,
     pub frontier: Vec<FrontierPoint>,
 }
 
-/// The retrofit plan within `budget_usd` (see the module documentation).
-pub fn budget(vehicles: &[VehicleResult], budget_usd: Option<f64>) -> Budget {
+/// The retrofit plan within `budget_money` (see the module documentation).
+pub fn budget(vehicles: &[VehicleResult], budget_money: Option<f64>) -> Budget {
     let mut groups = Vec::new();
     for r in vehicles {
         let opts: Vec<(f64, f64)> = r
             .options
             .iter()
-            .map(|o| (o.capex_usd, o.saving_usd))
+            .map(|o| (o.capex_money, o.saving_money))
             .collect();
         groups.extend(knapsack::groups_of(r.index, r.weight, &opts));
     }
     let everything: f64 = groups
         .iter()
-        .map(|g| g.choices.iter().map(|c| c.capex_usd).fold(0.0, f64::max))
+        .map(|g| g.choices.iter().map(|c| c.capex_money).fold(0.0, f64::max))
         .sum();
     // The curve runs past the budget to what equipping everyone would cost.
-    let solved = budget_usd.map_or(everything, |b| b.max(everything)).ceil();
+    let solved = budget_money
+        .map_or(everything, |b| b.max(everything))
+        .ceil();
     let sol = knapsack::solve(groups, solved);
-    let plan = match budget_usd {
-        Some(b) => sol.plan_at((b / sol.resolution_usd).floor() as usize),
+    let plan = match budget_money {
+        Some(b) => sol.plan_at((b / sol.resolution_money).floor() as usize),
         None => sol.plan(),
     };
     let mut picks: Vec<Pick> = plan
@@ -80,8 +82,8 @@ pub fn budget(vehicles: &[VehicleResult], budget_usd: Option<f64>) -> Budget {
                 id: r.id.clone(),
                 units: g.units,
                 design: r.options[c.option].clone(),
-                capex_usd: c.capex_usd,
-                saving_usd: c.saving_usd,
+                capex_money: c.capex_money,
+                saving_money: c.saving_money,
             }
         })
         .collect();
@@ -94,23 +96,23 @@ pub fn budget(vehicles: &[VehicleResult], budget_usd: Option<f64>) -> Budget {
         {
             Some(m) => {
                 m.units += p.units;
-                m.capex_usd += p.capex_usd;
-                m.saving_usd += p.saving_usd;
+                m.capex_money += p.capex_money;
+                m.saving_money += p.saving_money;
             }
             None => merged.push(p),
         }
     }
     merged.sort_by(|a, b| {
-        (b.saving_usd / b.capex_usd.max(1e-9))
-            .total_cmp(&(a.saving_usd / a.capex_usd.max(1e-9)))
+        (b.saving_money / b.capex_money.max(1e-9))
+            .total_cmp(&(a.saving_money / a.capex_money.max(1e-9)))
             .then(a.vehicle.cmp(&b.vehicle))
     });
     Budget {
-        budget_usd,
-        solved_usd: solved,
-        resolution_usd: sol.resolution_usd,
-        capex_usd: plan.capex_usd,
-        saving_usd: plan.saving_usd,
+        budget_money,
+        solved_money: solved,
+        resolution_money: sol.resolution_money,
+        capex_money: plan.capex_money,
+        saving_money: plan.saving_money,
         frontier: sol.frontier(),
         picks: merged,
     }
@@ -122,7 +124,7 @@ pub struct Scenario {
     pub name: String,
     /// Vehicles equipped (weighted).
     pub vehicles: f64,
-    pub capex_usd: f64,
+    pub capex_money: f64,
     /// Fleet fuel per year, L, by fuel.
     pub fuel_l_per_year: BTreeMap<Fuel, f64>,
     /// Fuel saved against the conventional fleet, L/yr, by fuel.
@@ -130,9 +132,9 @@ pub struct Scenario {
     /// CO₂ saved, t/yr, by fuel.
     pub co2_saved_t_per_year: BTreeMap<Fuel, f64>,
     /// Fuel saving − plug-in electricity, $/yr.
-    pub net_saving_usd_per_year: f64,
+    pub net_saving_money_per_year: f64,
     /// Over the horizon, after paying for the RAPS, $.
-    pub saving_usd: f64,
+    pub saving_money: f64,
     /// capex / net saving per year, years.
     #[serde(serialize_with = "crate::sweep::nonfinite::serialize")]
     pub payback_years: f64,
@@ -153,12 +155,12 @@ fn scenario(fleet: &Fleet, name: &str, equipped: &[(usize, f64, &DesignSummary)]
     let mut s = Scenario {
         name: name.to_string(),
         vehicles: 0.0,
-        capex_usd: 0.0,
+        capex_money: 0.0,
         fuel_l_per_year: BTreeMap::new(),
         fuel_saved_l_per_year: BTreeMap::new(),
         co2_saved_t_per_year: BTreeMap::new(),
-        net_saving_usd_per_year: 0.0,
-        saving_usd: 0.0,
+        net_saving_money_per_year: 0.0,
+        saving_money: 0.0,
         payback_years: f64::INFINITY,
     };
     for f in Fuel::ALL {
@@ -168,15 +170,15 @@ fn scenario(fleet: &Fleet, name: &str, equipped: &[(usize, f64, &DesignSummary)]
     for &(v, units, d) in equipped {
         let fuel = fleet.vehicles[v].fuel;
         s.vehicles += units;
-        s.capex_usd += units * d.capex_usd;
+        s.capex_money += units * d.capex_money;
         *s.fuel_saved_l_per_year.entry(fuel).or_default() += units * d.fuel_saved_l_per_year;
         *s.co2_saved_t_per_year.entry(fuel).or_default() +=
             units * d.fuel_saved_l_per_year * fleet.economics.co2_kg_per_l[&fuel] / 1000.0;
-        s.net_saving_usd_per_year += units * d.net_saving_usd_per_year;
-        s.saving_usd += units * d.saving_usd;
+        s.net_saving_money_per_year += units * d.net_saving_money_per_year;
+        s.saving_money += units * d.saving_money;
     }
-    if s.net_saving_usd_per_year > 0.0 {
-        s.payback_years = s.capex_usd / s.net_saving_usd_per_year;
+    if s.net_saving_money_per_year > 0.0 {
+        s.payback_years = s.capex_money / s.net_saving_money_per_year;
     }
     s
 }
@@ -222,7 +224,7 @@ pub fn totals(
         .collect();
     scenarios.push(scenario(
         fleet,
-        if plan.budget_usd.is_some() {
+        if plan.budget_money.is_some() {
             "the plan within the budget"
         } else {
             "the plan (no budget given)"

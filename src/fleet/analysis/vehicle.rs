@@ -27,12 +27,12 @@ pub struct Sums {
     pub feasible_days: u32,
     /// Union of the days' flag bits.
     pub flags: u32,
-    pub cost_usd: f64,
+    pub cost_money: f64,
     pub fuel_l: f64,
     pub plug_in_kwh: f64,
-    pub replacement_usd: f64,
+    pub replacement_money: f64,
     /// The design's initial cost (the same every day), $.
-    pub initial_usd: f64,
+    pub initial_money: f64,
 }
 
 impl Sums {
@@ -40,11 +40,11 @@ impl Sums {
         self.days += 1;
         self.feasible_days += o.feasible as u32;
         self.flags |= o.flags;
-        self.cost_usd += o.cost_usd;
+        self.cost_money += o.cost_money;
         self.fuel_l += o.fuel_l_per_day;
         self.plug_in_kwh += o.plug_in_kwh_per_day;
-        self.replacement_usd += o.replacement_cost_usd;
-        self.initial_usd = o.initial_cost_usd;
+        self.replacement_money += o.replacement_cost_money;
+        self.initial_money = o.initial_cost_money;
     }
 
     /// Whether the design is feasible on at least `share` of `days` days.
@@ -56,7 +56,7 @@ impl Sums {
 
     /// Mean J without the penalty, $.
     pub fn mean_cost(&self) -> f64 {
-        self.cost_usd / self.days.max(1) as f64
+        self.cost_money / self.days.max(1) as f64
     }
 
     /// The ranking score: share-feasible first, then mean J.
@@ -83,25 +83,25 @@ pub struct DesignSummary {
     pub feasible_share: f64,
     pub flags: u32,
     /// Mean J without the penalty, $.
-    pub cost_usd: f64,
+    pub cost_money: f64,
     /// Initial cost (capex): banks with tax, accessories, generator, $.
-    pub capex_usd: f64,
+    pub capex_money: f64,
     /// Battery replacements priced into J (mean), $.
-    pub replacement_usd: f64,
+    pub replacement_money: f64,
     /// Conventional van's cost − J: what the design saves over the horizon after paying for
     /// itself, $.
-    pub saving_usd: f64,
+    pub saving_money: f64,
     pub fuel_l_per_day: f64,
     pub plug_in_kwh_per_day: f64,
     pub fuel_saved_l_per_year: f64,
     /// Fuel saving − plug-in electricity, per year, $.
-    pub net_saving_usd_per_year: f64,
+    pub net_saving_money_per_year: f64,
     /// Investment / net saving per year, years (infinite when it never pays back).
     #[serde(serialize_with = "crate::sweep::nonfinite::serialize")]
     pub payback_years: f64,
-    /// The fuel price at which `saving_usd` is zero, $/L (none when it saves no fuel or is
+    /// The fuel price at which `saving_money` is zero, $/L (none when it saves no fuel or is
     /// not feasible).
-    pub break_even_usd_per_l: Option<f64>,
+    pub break_even_money_per_l: Option<f64>,
 }
 
 impl DesignSummary {
@@ -119,9 +119,9 @@ impl DesignSummary {
 /// with `ΔL` the fuel saved (L/day), `D` the working days of the horizon and `total_added`
 /// the investment and plug-in electricity — the formula of
 /// [`crate::study::break_even_fuel_price`], here on the means over a vehicle's days.
-pub fn break_even(total_added_usd: f64, saved_l_per_day: f64, horizon_days: f64) -> Option<f64> {
+pub fn break_even(total_added_money: f64, saved_l_per_day: f64, horizon_days: f64) -> Option<f64> {
     let saved_l = saved_l_per_day * horizon_days;
-    (saved_l > 0.0).then(|| total_added_usd / saved_l)
+    (saved_l > 0.0).then(|| total_added_money / saved_l)
 }
 
 /// Summarises `sums` of `design` (index `index`) for a vehicle with survey `s`.
@@ -141,9 +141,9 @@ pub fn summarise(
     let conv_l = s.conventional_fuel_l_per_day();
     let fuel_l = sums.fuel_l / n;
     let plug = sums.plug_in_kwh / n;
-    let replacement = sums.replacement_usd / n;
+    let replacement = sums.replacement_money / n;
     let saved_l = conv_l - fuel_l;
-    let invested = sums.initial_usd + replacement;
+    let invested = sums.initial_money + replacement;
     let net_per_year = saved_l * econ.days_per_year * econ.fuel_price_per_l
         - plug * econ.electricity_price_per_kwh * econ.days_per_year;
     let feasible = sums.feasible(s.days, share);
@@ -157,20 +157,20 @@ pub fn summarise(
         feasible,
         feasible_share: sums.feasible_days as f64 / s.days.max(1) as f64,
         flags: sums.flags,
-        cost_usd: cost,
-        capex_usd: sums.initial_usd,
-        replacement_usd: replacement,
-        saving_usd: s.conventional_cost_usd() - cost,
+        cost_money: cost,
+        capex_money: sums.initial_money,
+        replacement_money: replacement,
+        saving_money: s.conventional_cost_money() - cost,
         fuel_l_per_day: fuel_l,
         plug_in_kwh_per_day: plug,
         fuel_saved_l_per_year: saved_l * econ.days_per_year,
-        net_saving_usd_per_year: net_per_year,
+        net_saving_money_per_year: net_per_year,
         payback_years: if net_per_year > 0.0 {
             invested / net_per_year
         } else {
             f64::INFINITY
         },
-        break_even_usd_per_l: if feasible {
+        break_even_money_per_l: if feasible {
             break_even(total_added, saved_l, econ.horizon_days())
         } else {
             None
@@ -207,7 +207,7 @@ impl VehicleResult {
     /// The vehicle's optimum: the grid's best, or the refinement's when it is better.
     pub fn optimum(&self) -> Option<&DesignSummary> {
         let score = |d: &DesignSummary| Score {
-            cost: d.cost_usd,
+            cost: d.cost_money,
             feasible: d.feasible,
         };
         match (&self.best, &self.refined) {
@@ -220,7 +220,7 @@ impl VehicleResult {
 
     /// Whether the vehicle should get a RAPS: its optimum saves money over the horizon.
     pub fn worth_equipping(&self) -> bool {
-        self.optimum().is_some_and(|b| b.saving_usd > 0.0)
+        self.optimum().is_some_and(|b| b.saving_money > 0.0)
     }
 }
 
@@ -228,17 +228,17 @@ impl VehicleResult {
 /// each design that saves more than every cheaper one; then at most `k` of them, spread
 /// evenly along the frontier and always keeping the largest saving.
 pub fn frontier(mut candidates: Vec<DesignSummary>, k: usize) -> Vec<DesignSummary> {
-    candidates.retain(|c| c.feasible && c.saving_usd > 0.0);
+    candidates.retain(|c| c.feasible && c.saving_money > 0.0);
     candidates.sort_by(|a, b| {
-        a.capex_usd
-            .total_cmp(&b.capex_usd)
-            .then(b.saving_usd.total_cmp(&a.saving_usd))
+        a.capex_money
+            .total_cmp(&b.capex_money)
+            .then(b.saving_money.total_cmp(&a.saving_money))
             .then(a.index.cmp(&b.index))
     });
     let mut front: Vec<DesignSummary> = Vec::new();
     for c in candidates {
-        if front.last().is_none_or(|f| c.saving_usd > f.saving_usd) {
-            if front.last().is_some_and(|f| f.capex_usd == c.capex_usd) {
+        if front.last().is_none_or(|f| c.saving_money > f.saving_money) {
+            if front.last().is_some_and(|f| f.capex_money == c.capex_money) {
                 front.pop();
             }
             front.push(c);
@@ -274,7 +274,7 @@ impl Refined {
     pub fn best(&self) -> &DesignSummary {
         let (g, s) = (&self.ga, &self.sa);
         let score = |d: &DesignSummary| crate::optim::Score {
-            cost: d.cost_usd,
+            cost: d.cost_money,
             feasible: d.feasible,
         };
         if score(s).better_than(&score(g)) {

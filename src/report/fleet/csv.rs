@@ -23,15 +23,15 @@ pub const DESIGN_COLUMNS: &[&str] = &[
     "feasible_share",
     "flags",
     "flag_names",
-    "capex_usd",
-    "cost_usd",
-    "saving_usd",
+    "capex_money",
+    "cost_money",
+    "saving_money",
     "fuel_l_per_day",
     "plug_in_kwh_per_day",
     "fuel_saved_l_per_year",
-    "net_saving_usd_per_year",
+    "net_saving_money_per_year",
     "payback_years",
-    "break_even_fuel_usd_per_l",
+    "break_even_fuel_money_per_l",
 ];
 
 fn design_fields(d: Option<&DesignSummary>) -> Vec<String> {
@@ -53,15 +53,15 @@ fn design_fields(d: Option<&DesignSummary>) -> Vec<String> {
         number(d.feasible_share),
         d.flags.to_string(),
         flag_names(d.flags),
-        number(d.capex_usd),
-        number(d.cost_usd),
-        number(d.saving_usd),
+        number(d.capex_money),
+        number(d.cost_money),
+        number(d.saving_money),
         number(d.fuel_l_per_day),
         number(d.plug_in_kwh_per_day),
         number(d.fuel_saved_l_per_year),
-        number(d.net_saving_usd_per_year),
+        number(d.net_saving_money_per_year),
         number(d.payback_years),
-        d.break_even_usd_per_l.map(number).unwrap_or_default(),
+        d.break_even_money_per_l.map(number).unwrap_or_default(),
     ]
 }
 
@@ -97,7 +97,7 @@ pub fn vehicles_csv(s: &FleetStudy) -> String {
         "cargo_kg_per_day",
         "measured_service_days",
         "conventional_fuel_l_per_day",
-        "conventional_cost_usd",
+        "conventional_cost_money",
         "designs_per_generator",
         "generators",
         "worth_equipping",
@@ -127,7 +127,7 @@ pub fn vehicles_csv(s: &FleetStudy) -> String {
                 number(v.cargo_kg / n),
                 v.measured_days.to_string(),
                 number(v.conventional_fuel_l_per_day()),
-                number(v.conventional_cost_usd()),
+                number(v.conventional_cost_money()),
                 r.designs.to_string(),
                 r.generators.join("|"),
                 (r.worth_equipping() as u8).to_string(),
@@ -160,10 +160,10 @@ pub fn plan_csv(s: &FleetStudy) -> String {
         "order",
         "vehicle_id",
         "vehicles",
-        "plan_capex_usd",
-        "plan_saving_usd",
-        "running_capex_usd",
-        "running_saving_usd",
+        "plan_capex_money",
+        "plan_saving_money",
+        "running_capex_money",
+        "running_saving_money",
     ]);
     let (mut c, mut v) = (0.0, 0.0);
     let rows = s
@@ -172,14 +172,14 @@ pub fn plan_csv(s: &FleetStudy) -> String {
         .iter()
         .enumerate()
         .map(|(k, p)| {
-            c += p.capex_usd;
-            v += p.saving_usd;
+            c += p.capex_money;
+            v += p.saving_money;
             let mut row = vec![
                 (k + 1).to_string(),
                 p.id.clone(),
                 number(p.units),
-                number(p.capex_usd),
-                number(p.saving_usd),
+                number(p.capex_money),
+                number(p.saving_money),
                 number(c),
                 number(v),
             ];
@@ -192,7 +192,7 @@ pub fn plan_csv(s: &FleetStudy) -> String {
 
 /// `frontier.csv`.
 pub fn frontier_csv(s: &FleetStudy) -> String {
-    let header = ["budget_usd", "capex_usd", "saving_usd", "vehicles"]
+    let header = ["budget_money", "capex_money", "saving_money", "vehicles"]
         .map(String::from)
         .to_vec();
     let rows = s
@@ -201,9 +201,9 @@ pub fn frontier_csv(s: &FleetStudy) -> String {
         .iter()
         .map(|p| {
             vec![
-                number(p.budget_usd),
-                number(p.capex_usd),
-                number(p.saving_usd),
+                number(p.budget_money),
+                number(p.capex_money),
+                number(p.saving_money),
                 number(p.vehicles),
             ]
         })
@@ -238,13 +238,13 @@ pub fn standard_csv(s: &FleetStudy) -> String {
 /// `totals.csv`.
 pub fn totals_csv(s: &FleetStudy) -> String {
     let t = &s.totals;
-    let mut header: Vec<String> = vec!["scenario".into(), "vehicles".into(), "capex_usd".into()];
+    let mut header: Vec<String> = vec!["scenario".into(), "vehicles".into(), "capex_money".into()];
     for f in Fuel::ALL {
         header.push(format!("{}_l_per_year", f.as_str()));
         header.push(format!("{}_saved_l_per_year", f.as_str()));
         header.push(format!("{}_co2_saved_t_per_year", f.as_str()));
     }
-    header.extend(["net_saving_usd_per_year", "saving_usd", "payback_years"].map(String::from));
+    header.extend(["net_saving_money_per_year", "saving_money", "payback_years"].map(String::from));
     let get =
         |m: &std::collections::BTreeMap<Fuel, f64>, f: Fuel| m.get(&f).copied().unwrap_or(0.0);
     let mut rows = Vec::new();
@@ -257,14 +257,14 @@ pub fn totals_csv(s: &FleetStudy) -> String {
     conv.extend(["0", "0", "inf"].map(String::from));
     rows.push(conv);
     for sc in &t.scenarios {
-        let mut row = vec![sc.name.clone(), number(sc.vehicles), number(sc.capex_usd)];
+        let mut row = vec![sc.name.clone(), number(sc.vehicles), number(sc.capex_money)];
         for f in Fuel::ALL {
             row.push(number(get(&sc.fuel_l_per_year, f)));
             row.push(number(get(&sc.fuel_saved_l_per_year, f)));
             row.push(number(get(&sc.co2_saved_t_per_year, f)));
         }
-        row.push(number(sc.net_saving_usd_per_year));
-        row.push(number(sc.saving_usd));
+        row.push(number(sc.net_saving_money_per_year));
+        row.push(number(sc.saving_money));
         row.push(number(sc.payback_years));
         rows.push(row);
     }

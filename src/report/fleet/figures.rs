@@ -30,20 +30,20 @@ pub fn budget_curve(s: &FleetStudy) -> Result<Block, ReportError> {
     let mut pts: Vec<(f64, f64)> = Vec::new();
     for p in f {
         if let Some(&(_, last)) = pts.last() {
-            pts.push((p.budget_usd, last));
+            pts.push((p.budget_money, last));
         }
-        pts.push((p.budget_usd, p.saving_usd));
+        pts.push((p.budget_money, p.saving_money));
     }
     pts.push((
-        s.plan.solved_usd.max(1.0),
-        f.last().map_or(0.0, |p| p.saving_usd),
+        s.plan.solved_money.max(1.0),
+        f.last().map_or(0.0, |p| p.saving_money),
     ));
     // The budget line spans the curve's height (some height when nothing saves money).
     let top = pts.iter().map(|p| p.1).fold(1.0, f64::max);
     let mut series = vec![Series::new("best saving for the budget", pts)];
-    if let Some(b) = s.plan.budget_usd {
+    if let Some(b) = s.plan.budget_money {
         series.push(Series::new(
-            format!("budget {}", crate::report::format::usd(b)),
+            format!("budget {}", crate::report::format::amount(b, s.currency)),
             vec![(b, 0.0), (b, top)],
         ));
     }
@@ -51,13 +51,13 @@ pub fn budget_curve(s: &FleetStudy) -> Result<Block, ReportError> {
     figure(
         "budget_curve.svg",
         format!(
-            "The largest saving over the horizon for every capital budget (multiple-choice knapsack over each vehicle's capex–saving options, capex in ${} steps); the plan at the budget is the table above",
-            s.plan.resolution_usd
+            "The largest saving over the horizon for every capital budget (multiple-choice knapsack over each vehicle's capex–saving options, capex in {} steps); the plan at the budget is the table above",
+            crate::report::format::amount(s.plan.resolution_money, s.currency)
         ),
         plots::line_chart(
             title,
-            &desc("Capital budget", "$"),
-            &desc("Saving over the horizon", "$"),
+            &desc("Capital budget", s.currency.symbol()),
+            &desc("Saving over the horizon", s.currency.symbol()),
             &series,
             &[],
             YScale::Linear,
@@ -155,7 +155,7 @@ pub fn idle_scatter(s: &FleetStudy) -> Result<Block, ReportError> {
         };
         points.push(ScatterPoint {
             x: 100.0 * r.survey.idle_share(),
-            y: b.saving_usd,
+            y: b.saving_money,
             group: g,
             weight: r.weight,
             label: if label { r.id.clone() } else { String::new() },
@@ -177,7 +177,7 @@ pub fn idle_scatter(s: &FleetStudy) -> Result<Block, ReportError> {
             &Scatter {
                 title: "Idle share against saving",
                 x_label: &desc("Idle share", "%"),
-                y_label: &desc("Saving per vehicle over the horizon", "$"),
+                y_label: &desc("Saving per vehicle over the horizon", s.currency.symbol()),
                 groups: &short,
                 points: &points,
             },
@@ -235,10 +235,10 @@ pub fn standard_by_count(s: &FleetStudy) -> Result<Block, ReportError> {
     let mut series: Vec<Series> = Vec::new();
     for c in &s.by_count {
         match series.iter_mut().find(|x| x.label == c.bank) {
-            Some(x) => x.points.push((c.banks as f64, c.saving_usd)),
+            Some(x) => x.points.push((c.banks as f64, c.saving_money)),
             None => series.push(Series::new(
                 c.bank.clone(),
-                vec![(c.banks as f64, c.saving_usd)],
+                vec![(c.banks as f64, c.saving_money)],
             )),
         }
     }
@@ -248,7 +248,7 @@ pub fn standard_by_count(s: &FleetStudy) -> Result<Block, ReportError> {
         plots::marker_chart(
             "Fleet saving with one standard pack, by bank and count",
             &desc("Banks in parallel", ""),
-            &desc("Fleet saving over the horizon", "$"),
+            &desc("Fleet saving over the horizon", s.currency.symbol()),
             &series,
             Size::new(900, 400),
         ),

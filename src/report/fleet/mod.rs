@@ -14,7 +14,7 @@ pub mod verdict;
 
 use super::ReportError;
 use super::doc::{Block, html, markdown};
-use super::format::usd;
+use super::format::{amount, per_kwh, per_l};
 use crate::fleet::analysis::FleetStudy;
 use crate::fsio::FsError;
 use std::path::Path;
@@ -38,6 +38,7 @@ const CSVS: [(&str, CsvWriter); 6] = [
 ];
 
 fn method(s: &FleetStudy) -> Vec<String> {
+    let m = s.currency;
     let c = &s.config;
     let g = &c.grid;
     vec![
@@ -46,7 +47,7 @@ fn method(s: &FleetStudy) -> Vec<String> {
             if g.banks.is_empty() { "".to_string() } else { format!(" of {}", g.banks.join(", ")) },
             match g.banks_max {
                 Some(n) => format!("{n}"),
-                None => format!("what {} of batteries buys", usd(g.battery_budget_usd)),
+                None => format!("what {} of batteries buys", amount(g.battery_budget_money, m)),
             },
             g.soc_step,
             s.grid_designs
@@ -62,8 +63,8 @@ fn method(s: &FleetStudy) -> Vec<String> {
         ),
         "**Standard design.** One pack and controller setting (bank, count, SOC_low, SOC_high) for every vehicle that gets a RAPS; the generator stays each vehicle's best option for it; fitted only where it is feasible and saves money. Its cost is the saving given up against each vehicle's own optimum (also fitted only where it pays).".into(),
         format!(
-            "**Budget plan.** A multiple-choice knapsack over each vehicle's capex–saving frontier (up to {} options each, the cheapest design for each level of saving), solved exactly by dynamic programming over capex in ${} steps (capex rounded up, so the plan never exceeds the budget); pools of identical vehicles can be equipped in part (one group per vehicle up to 32, then groups of 1, 2, 4, …); the retrofit order lists the plan by saving per dollar.",
-            c.options, s.plan.resolution_usd
+            "**Budget plan.** A multiple-choice knapsack over each vehicle's capex–saving frontier (up to {} options each, the cheapest design for each level of saving), solved exactly by dynamic programming over capex in {} steps (capex rounded up, so the plan never exceeds the budget); pools of identical vehicles can be equipped in part (one group per vehicle up to 32, then groups of 1, 2, 4, …); the retrofit order lists the plan by saving per unit of capex.",
+            c.options, amount(s.plan.resolution_money, m)
         ),
         "**Break-even fuel price.** The fuel price at which the optimum's saving over the horizon is zero: investment and plug-in electricity over the fuel saved over the horizon (the case study's formula, on the means over the days).".into(),
         if c.refined {
@@ -76,22 +77,25 @@ fn method(s: &FleetStudy) -> Vec<String> {
 
 /// Builds the report's blocks.
 pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
+    let m = s.currency;
     let mut b = vec![
         Block::Heading(1, format!("RAPS fleet study: {}", s.name)),
         Block::Note(generated.to_string()),
         Block::Heading(2, "Verdict".into()),
         verdict::verdict(s),
         Block::Paragraph(format!(
-            "The fleet: {} vehicle entries standing for {} vehicles, {} logged or simulated days. Prices: {}, electricity ${:.2}/kWh; horizon {} years of {} working days. Savings are over the horizon after paying for the RAPS (the conventional van's cost − J); net savings per year are the fuel saved less the plug-in electricity.",
+            "The fleet: {} vehicle entries standing for {} vehicles, {} logged or simulated days. Prices ({}, economics `{}`): {}, electricity {}; horizon {} years of {} working days. Savings are over the horizon after paying for the RAPS (the conventional van's cost − J); net savings per year are the fuel saved less the plug-in electricity.",
             s.vehicles.len(),
             verdict::count(s.totals.vehicles),
             s.survey.days,
+            s.currency,
+            s.economics,
             s.fuel_prices
                 .iter()
-                .map(|(f, p)| format!("{f} ${p:.2}/L"))
+                .map(|(f, p)| format!("{f} {}", per_l(*p, m)))
                 .collect::<Vec<_>>()
                 .join(", "),
-            s.electricity_usd_per_kwh,
+            per_kwh(s.electricity_money_per_kwh, m),
             verdict::trim(s.horizon_years),
             verdict::trim(s.days_per_year)
         )),
@@ -102,17 +106,17 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
         Block::Table(tables::vehicles_table(s)),
         Block::Heading(2, "Retrofit order under the budget".into()),
     ];
-    b.push(Block::Paragraph(match s.plan.budget_usd {
+    b.push(Block::Paragraph(match s.plan.budget_money {
         Some(x) => format!(
             "The plan with the largest saving within the {} budget, in the order to retrofit (saving per dollar first): {} of capex for {} saved over the horizon.",
-            usd(x),
-            usd(s.plan.capex_usd),
-            usd(s.plan.saving_usd)
+            amount(x, m),
+            amount(s.plan.capex_money, m),
+            amount(s.plan.saving_money, m)
         ),
         None => format!(
-            "The manifest sets no capital budget (`capital_budget_usd`): the plan is every vehicle worth equipping, in the order to retrofit (saving per dollar first), {} of capex for {} saved.",
-            usd(s.plan.capex_usd),
-            usd(s.plan.saving_usd)
+            "The manifest sets no capital budget (`capital_budget_money`): the plan is every vehicle worth equipping, in the order to retrofit (saving per dollar first), {} of capex for {} saved.",
+            amount(s.plan.capex_money, m),
+            amount(s.plan.saving_money, m)
         ),
     }));
     b.push(Block::Table(tables::plan_table(s)));
@@ -123,9 +127,9 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
             b.push(Block::Paragraph(format!(
                 "One pack for every vehicle that gets a RAPS: **{}**, with each vehicle's best generator for it, fitted where it is feasible and pays. It saves {} over the horizon against {} with each vehicle's own optimum: standardising costs {} ({:.1} % of the saving).",
                 st.words(),
-                usd(st.saving_usd),
-                usd(st.optimum_saving_usd),
-                usd(st.cost_usd()),
+                amount(st.saving_money, m),
+                amount(st.optimum_saving_money, m),
+                amount(st.cost_money(), m),
                 100.0 * st.cost_share_of_saving()
             )));
             if let Some(t) = tables::standard_table(s) {
@@ -182,15 +186,17 @@ pub fn write(s: &FleetStudy, generated: &str, out: &Path) -> Result<()> {
         "raps_version": env!("CARGO_PKG_VERSION"),
         "manifest": s.manifest,
         "name": s.name,
+        "currency": s.currency,
+        "economics": s.economics,
         "config": s.config,
         "grid_designs": s.grid_designs,
         "generators": s.generator_names,
-        "fuel_prices_usd_per_l": s.fuel_prices,
-        "electricity_usd_per_kwh": s.electricity_usd_per_kwh,
+        "fuel_prices_money_per_l": s.fuel_prices,
+        "electricity_money_per_kwh": s.electricity_money_per_kwh,
         "horizon_years": s.horizon_years,
         "days_per_year": s.days_per_year,
-        "budget_usd": s.plan.budget_usd,
-        "knapsack_resolution_usd": s.plan.resolution_usd,
+        "budget_money": s.plan.budget_money,
+        "knapsack_resolution_money": s.plan.resolution_money,
         "days": s.survey.days,
         "fingerprint": s.survey.fingerprint,
         "source": s.source,

@@ -7,7 +7,7 @@ use crate::fleet::Fuel;
 use crate::fleet::analysis::FleetStudy;
 use crate::fleet::analysis::vehicle::DesignSummary;
 use crate::report::doc::Table;
-use crate::report::format::{per_l, usd, years};
+use crate::report::format::{amount, in_currency, per_l, years};
 
 /// `2 × EV12_8DA_A` and `0.70–0.76`.
 fn pack(d: &DesignSummary) -> (String, String) {
@@ -23,6 +23,7 @@ fn pct(x: f64) -> String {
 
 /// One row per vehicle entry: its days and its optimum.
 pub fn vehicles_table(s: &FleetStudy) -> Table {
+    let m = s.currency;
     let mut t = Table::new(
         &[
             "vehicle",
@@ -61,11 +62,11 @@ pub fn vehicles_table(s: &FleetStudy) -> Table {
                     format!("{p}{mark}"),
                     soc,
                     b.generator.clone(),
-                    usd(b.capex_usd),
-                    usd(b.net_saving_usd_per_year),
-                    usd(b.saving_usd),
+                    amount(b.capex_money, m),
+                    amount(b.net_saving_money_per_year, m),
+                    amount(b.saving_money, m),
                     years(b.payback_years),
-                    b.break_even_usd_per_l.map_or("—".into(), per_l),
+                    b.break_even_money_per_l.map_or("—".into(), |p| per_l(p, m)),
                 ]);
             }
             None => row
@@ -73,6 +74,7 @@ pub fn vehicles_table(s: &FleetStudy) -> Table {
         }
         t.rows.push(row);
     }
+    t.header = t.header.iter().map(|h| in_currency(h, m)).collect();
     t
 }
 
@@ -94,6 +96,7 @@ fn by_fuel(m: &std::collections::BTreeMap<Fuel, f64>, present: &[Fuel]) -> Strin
 
 /// The conventional fleet and each retrofit.
 pub fn totals_table(s: &FleetStudy) -> Table {
+    let m = s.currency;
     let t = &s.totals;
     let fuels: Vec<Fuel> = Fuel::ALL
         .iter()
@@ -134,20 +137,22 @@ pub fn totals_table(s: &FleetStudy) -> Table {
         tab.rows.push(vec![
             sc.name.clone(),
             format!("{} of {}", count(sc.vehicles), count(t.vehicles)),
-            usd(sc.capex_usd),
+            amount(sc.capex_money, m),
             by_fuel(&sc.fuel_l_per_year, &fuels),
             by_fuel(&sc.fuel_saved_l_per_year, &fuels),
             format!("{co2:.1}"),
-            usd(sc.net_saving_usd_per_year),
-            usd(sc.saving_usd),
+            amount(sc.net_saving_money_per_year, m),
+            amount(sc.saving_money, m),
             years(sc.payback_years),
         ]);
     }
+    tab.header = tab.header.iter().map(|h| in_currency(h, m)).collect();
     tab
 }
 
 /// The plan within the budget, in retrofit order, with running totals.
 pub fn plan_table(s: &FleetStudy) -> Table {
+    let m = s.currency;
     let mut t = Table::new(
         &[
             "order",
@@ -167,8 +172,8 @@ pub fn plan_table(s: &FleetStudy) -> Table {
     t.text_columns = vec![1, 3, 4, 5];
     let (mut capex, mut saving) = (0.0, 0.0);
     for (k, p) in s.plan.picks.iter().enumerate() {
-        capex += p.capex_usd;
-        saving += p.saving_usd;
+        capex += p.capex_money;
+        saving += p.saving_money;
         let (d, soc) = pack(&p.design);
         t.rows.push(vec![
             (k + 1).to_string(),
@@ -177,18 +182,20 @@ pub fn plan_table(s: &FleetStudy) -> Table {
             d,
             soc,
             p.design.generator.clone(),
-            usd(p.capex_usd),
-            usd(p.saving_usd),
-            format!("{:.2}", p.saving_usd / p.capex_usd.max(1e-9)),
-            usd(capex),
-            usd(saving),
+            amount(p.capex_money, m),
+            amount(p.saving_money, m),
+            format!("{:.2}", p.saving_money / p.capex_money.max(1e-9)),
+            amount(capex, m),
+            amount(saving, m),
         ]);
     }
+    t.header = t.header.iter().map(|h| in_currency(h, m)).collect();
     t
 }
 
 /// The standard design on each vehicle.
 pub fn standard_table(s: &FleetStudy) -> Option<Table> {
+    let m = s.currency;
     let st = s.standard.as_ref()?;
     let mut t = Table::new(
         &[
@@ -208,7 +215,7 @@ pub fn standard_table(s: &FleetStudy) -> Option<Table> {
         let own = r
             .optimum()
             .filter(|_| r.worth_equipping())
-            .map_or("—".into(), |b| usd(b.saving_usd));
+            .map_or("—".into(), |b| amount(b.saving_money, m));
         let row = match &v.design {
             None => vec![
                 entry_name(r),
@@ -231,13 +238,14 @@ pub fn standard_table(s: &FleetStudy) -> Option<Table> {
                 },
                 d.generator.clone(),
                 pct(d.feasible_share),
-                usd(d.capex_usd),
-                usd(d.saving_usd),
+                amount(d.capex_money, m),
+                amount(d.saving_money, m),
                 years(d.payback_years),
                 own,
             ],
         };
         t.rows.push(row);
     }
+    t.header = t.header.iter().map(|h| in_currency(h, m)).collect();
     Some(t)
 }

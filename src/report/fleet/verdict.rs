@@ -11,7 +11,7 @@ use crate::fleet::Fuel;
 use crate::fleet::analysis::FleetStudy;
 use crate::fleet::analysis::vehicle::VehicleResult;
 use crate::report::doc::Block;
-use crate::report::format::{per_l, usd, years};
+use crate::report::format::{amount, per_l, years};
 
 /// A vehicle count: whole numbers plainly, shares with one decimal.
 pub fn count(x: f64) -> String {
@@ -52,18 +52,19 @@ fn names(items: &[String], n: usize) -> String {
 
 /// The lead: the plan under the budget.
 fn lead(s: &FleetStudy) -> String {
+    let m = s.currency;
     let p = &s.plan;
     let e = s.totals.scenarios.last();
     let total = s.totals.vehicles;
     let equipped: f64 = p.picks.iter().map(|k| k.units).sum();
-    let per_year = e.map(|e| e.net_saving_usd_per_year).unwrap_or(0.0);
+    let per_year = e.map(|e| e.net_saving_money_per_year).unwrap_or(0.0);
     let horizon = format!("{} years", trim(s.horizon_years));
     if equipped <= 0.0 {
-        return match p.budget_usd {
+        return match p.budget_money {
             Some(b) if b > 0.0 => format!(
                 "**No vehicle of the fleet's {} can be equipped with a RAPS that pays back within {horizon} for the {} budget.**",
                 count(total),
-                usd(b)
+                amount(b, m)
             ),
             _ => format!(
                 "**No RAPS design pays back within {horizon} on any of the fleet's {} {}.**",
@@ -85,8 +86,8 @@ fn lead(s: &FleetStudy) -> String {
             }
         })
         .collect();
-    let within = match p.budget_usd {
-        Some(b) => format!("within the {} budget", usd(b)),
+    let within = match p.budget_money {
+        Some(b) => format!("within the {} budget", amount(b, m)),
         None => "(the manifest sets no capital budget)".into(),
     };
     format!(
@@ -94,9 +95,9 @@ fn lead(s: &FleetStudy) -> String {
         count(equipped),
         count(total),
         vehicles_word(total),
-        usd(p.saving_usd),
-        usd(per_year),
-        usd(p.capex_usd),
+        amount(p.saving_money, m),
+        amount(per_year, m),
+        amount(p.capex_money, m),
         first.join(", ")
     )
 }
@@ -109,6 +110,7 @@ pub fn trim(x: f64) -> String {
 
 /// Which vehicles should get a RAPS.
 fn which(s: &FleetStudy) -> String {
+    let m = s.currency;
     let worth: Vec<&VehicleResult> = s.vehicles.iter().filter(|r| r.worth_equipping()).collect();
     let not: Vec<String> = s
         .vehicles
@@ -116,7 +118,7 @@ fn which(s: &FleetStudy) -> String {
         .filter(|r| !r.worth_equipping())
         .map(|r| match r.optimum() {
             None => format!("{} (no feasible design)", entry_name(r)),
-            Some(b) => format!("{} (best {})", entry_name(r), usd(b.saving_usd)),
+            Some(b) => format!("{} (best {})", entry_name(r), amount(b.saving_money, m)),
         })
         .collect();
     let w: f64 = worth.iter().map(|r| r.weight).sum();
@@ -134,6 +136,7 @@ fn which(s: &FleetStudy) -> String {
 
 /// Standard or per-vehicle designs.
 fn standard(s: &FleetStudy) -> String {
+    let m = s.currency;
     let Some(st) = &s.standard else {
         return "**Standard or per-vehicle:** no single pack saves money on any vehicle.".into();
     };
@@ -146,12 +149,12 @@ fn standard(s: &FleetStudy) -> String {
         .sum();
     format!(
         "**Standard or per-vehicle:** each vehicle's own optimum saves {} over the horizon; the standard pack **{}** (with each vehicle's best generator), fitted on the {} {} where it pays, saves {}: standardising costs **{}**, {:.1} % of the per-vehicle saving ({:.2} % of the fleet's total cost J).",
-        usd(st.optimum_saving_usd),
+        amount(st.optimum_saving_money, m),
         st.words(),
         count(fitted),
         vehicles_word(fitted),
-        usd(st.saving_usd),
-        usd(st.cost_usd()),
+        amount(st.saving_money, m),
+        amount(st.cost_money(), m),
         100.0 * st.cost_share_of_saving(),
         100.0 * st.cost_share_of_j()
     )
@@ -159,6 +162,7 @@ fn standard(s: &FleetStudy) -> String {
 
 /// Fuel, CO₂ and capex of the per-vehicle optima; the payback spread.
 fn fleet(s: &FleetStudy) -> String {
+    let m = s.currency;
     let t = &s.totals;
     let Some(opt) = t.scenarios.first() else {
         return String::new();
@@ -208,7 +212,7 @@ fn fleet(s: &FleetStudy) -> String {
         }),
         co2,
         by_fuel.join(", "),
-        usd(opt.capex_usd)
+        amount(opt.capex_money, m)
     )
 }
 
@@ -226,17 +230,18 @@ fn signed_pct(x: f64) -> String {
 
 /// Whole numbers with thousands separators.
 pub fn thousands(x: f64) -> String {
-    usd(x).trim_start_matches('$').replace("−$", "−")
+    amount(x, crate::econ::Money::THESIS).replace(crate::econ::Money::THESIS.symbol(), "")
 }
 
 /// Break-even fuel prices.
 fn break_even(s: &FleetStudy) -> Option<String> {
+    let m = s.currency;
     let mut be: Vec<(f64, &VehicleResult)> = s
         .vehicles
         .iter()
         .filter_map(|r| {
             r.optimum()
-                .and_then(|b| b.break_even_usd_per_l)
+                .and_then(|b| b.break_even_money_per_l)
                 .map(|p| (p, r))
         })
         .collect();
@@ -248,21 +253,21 @@ fn break_even(s: &FleetStudy) -> Option<String> {
     let prices: Vec<String> = s
         .fuel_prices
         .iter()
-        .map(|(f, p)| format!("{} {}", f, per_l(*p)))
+        .map(|(f, p)| format!("{} {}", f, per_l(*p, m)))
         .collect();
     Some(if be.len() == 1 {
         format!(
             "**Break-even fuel price:** {} for {} (today: {}).",
-            per_l(lo.0),
+            per_l(lo.0, m),
             entry_name(lo.1),
             prices.join(", ")
         )
     } else {
         format!(
             "**Break-even fuel price** of each vehicle's optimum: from {} ({}) to {} ({}); today: {}.",
-            per_l(lo.0),
+            per_l(lo.0, m),
             entry_name(lo.1),
-            per_l(hi.0),
+            per_l(hi.0, m),
             entry_name(hi.1),
             prices.join(", ")
         )

@@ -1,15 +1,27 @@
 //! End of day, battery life and cost (docs/model.md §10–§11, thesis eqs. 3-43, 3-44,
-//! 4-1…4-9, and the cycle-life extension of thesis §6.2.3).
+//! 4-1…4-9, and the cycle-life extension of thesis §6.2.3); the currency of every amount
+//! ([`currency`]) and the time value of the cash flows ([`time_value`]).
 
+pub mod currency;
+pub mod time_value;
+
+pub use currency::{Currency, Money};
 use serde::{Deserialize, Serialize};
 
 /// Prices and horizon.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Economics {
-    /// Fuel price, $/L (1.5).
+    /// The currency of every amount of the run (`CAD`, `USD`)…
+    pub currency: Currency,
+    /// …and its price year (2016 for the thesis' prices).
+    pub price_year: u32,
+    /// Fuel price, money/L (1.5).
     pub fuel_price_per_l: f64,
-    /// Night electricity price, $/kWh (0.14).
+    /// Diesel price, money/L, for diesel vehicles of a fleet (absent: the fuel price).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diesel_price_per_l: Option<f64>,
+    /// Night electricity price, money/kWh (0.14).
     pub electricity_price_per_kwh: f64,
     /// Working days per year (260).
     pub days_per_year: f64,
@@ -28,6 +40,28 @@ pub struct Economics {
     /// and in the paybacks (false: the thesis, the first pack lasts the horizon).
     #[serde(default)]
     pub battery_replacement: bool,
+    /// Multiplies the hardware prices of the battery catalogue and the generator (the
+    /// shipped ones are CAD-2016) into this economics' currency and year (1).
+    #[serde(default = "one")]
+    pub hardware_price_factor: f64,
+    /// Real discount rate per year of the NPV, IRR and discounted payback (0.07; J is
+    /// undiscounted whatever it is).
+    #[serde(default = "default_discount_rate")]
+    pub discount_rate: f64,
+    /// Real escalation of the fuel price per year in the NPV (0; J uses today's price).
+    #[serde(default)]
+    pub fuel_escalation: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// The default real discount rate: 7 % (US OMB Circular A-4, 2003; see the presets).
+pub const DEFAULT_DISCOUNT_RATE: f64 = 0.07;
+
+fn default_discount_rate() -> f64 {
+    DEFAULT_DISCOUNT_RATE
 }
 
 impl Economics {
@@ -35,33 +69,51 @@ impl Economics {
     pub fn horizon_days(&self) -> f64 {
         self.days_per_year * self.years
     }
+
+    /// The currency and price year, `CAD-2016`.
+    pub fn money(&self) -> Money {
+        Money {
+            currency: self.currency,
+            price_year: self.price_year,
+        }
+    }
+
+    /// The rates of the time-value figures.
+    pub fn rates(&self) -> time_value::Rates {
+        time_value::Rates {
+            discount: self.discount_rate,
+            fuel_escalation: self.fuel_escalation,
+            years: self.years,
+        }
+    }
 }
 
-/// Costs of one design against the conventional van (all over the horizon, $). Serialised
-/// with units in the field names (`initial_usd`, …); a payback that never comes is infinite,
-/// written `"inf"` ([`crate::nonfinite`]).
+/// Costs of one design against the conventional van (all over the horizon, in the
+/// economics' [`Money`]). Serialised with units in the field names (`initial_money`, …; the
+/// document that holds them names the currency); a payback that never comes is infinite,
+/// written `"inf"`, an IRR that does not exist `"nan"` ([`crate::nonfinite`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct Costs {
     /// Banks with tax, accessories and generator.
-    #[serde(rename = "initial_usd")]
+    #[serde(rename = "initial_money")]
     pub initial: f64,
     /// Plug-in electricity over the horizon.
-    #[serde(rename = "plug_in_usd")]
+    #[serde(rename = "plug_in_money")]
     pub plug_in: f64,
     /// RAPS van fuel over the horizon.
-    #[serde(rename = "fuel_usd")]
+    #[serde(rename = "fuel_money")]
     pub fuel: f64,
     /// Conventional van fuel over the horizon.
-    #[serde(rename = "conventional_fuel_usd")]
+    #[serde(rename = "conventional_fuel_money")]
     pub conventional_fuel: f64,
     /// Conventional − RAPS fuel cost.
-    #[serde(rename = "fuel_saving_usd")]
+    #[serde(rename = "fuel_saving_money")]
     pub fuel_saving: f64,
     /// Initial + plug-in (+ replacements when counted).
-    #[serde(rename = "total_added_usd")]
+    #[serde(rename = "total_added_money")]
     pub total_added: f64,
     /// Fuel saving − total added.
-    #[serde(rename = "total_saving_usd")]
+    #[serde(rename = "total_saving_money")]
     pub total_saving: f64,
     /// Initial / (fuel saving per year), years (as in thesis Tables 4-5, 4-6); the
     /// investment includes the replacements when they are counted.
@@ -72,22 +124,40 @@ pub struct Costs {
     pub net_payback_years: f64,
     /// Battery replacements within the horizon, $ (0 unless `battery_replacement`; then also
     /// in J, in the total added cost and in both paybacks' investment).
-    #[serde(rename = "replacement_usd")]
+    #[serde(rename = "replacement_money")]
     pub replacement: f64,
     /// Objective J (eq. 4-8), penalty included when infeasible.
-    #[serde(rename = "objective_usd")]
+    #[serde(rename = "objective_money")]
     pub objective: f64,
+    /// Net present value at the discount rate, fuel escalating ([`time_value`]); equals the
+    /// total saving at rate 0 and no escalation.
+    #[serde(rename = "npv_money")]
+    pub npv: f64,
+    /// Internal rate of return, per year (`NaN` when there is none).
+    #[serde(rename = "irr_per_year", with = "crate::nonfinite")]
+    pub irr: f64,
+    /// Years until the discounted savings repay the initial cost.
+    #[serde(with = "crate::nonfinite")]
+    pub discounted_payback_years: f64,
 }
 
-/// Initial cost: `n·price·(1 + tax) + accessories + generator` (eq. 4-7, Table 4-1).
+/// Initial cost: `(n·price·(1 + tax) + accessories + generator)·f_hw` (eq. 4-7, Table 4-1;
+/// `f_hw` the [`Economics::hardware_price_factor`], 1 for the thesis).
 pub fn initial_cost(
     econ: &Economics,
     banks: u32,
-    bank_price_usd: f64,
-    accessories_usd: f64,
-    generator_usd: f64,
+    bank_price_money: f64,
+    accessories_money: f64,
+    generator_money: f64,
 ) -> f64 {
-    banks as f64 * bank_price_usd * (1.0 + econ.battery_tax) + accessories_usd + generator_usd
+    let cost = banks as f64 * bank_price_money * (1.0 + econ.battery_tax)
+        + accessories_money
+        + generator_money;
+    if econ.hardware_price_factor == 1.0 {
+        cost
+    } else {
+        cost * econ.hardware_price_factor
+    }
 }
 
 /// Overnight recharge to the target SOC: `SOC_charge = max(0, target − SOC_final)` (3-44).
@@ -146,18 +216,20 @@ pub fn replacements_within(horizon_years: f64, life_years: f64) -> u32 {
     }
 }
 
-/// Costs and objective (eqs. 4-2…4-9) from daily fuel and plug-in energy. `replacement` is
-/// the cost of the battery replacements within the horizon; it enters only when
-/// [`Economics::battery_replacement`] is on.
+/// Costs and objective (eqs. 4-2…4-9) from daily fuel and plug-in energy, with the time
+/// value beside them. `pack` is the cost of one replacement pack and `life` the battery
+/// life; the replacements enter only when [`Economics::battery_replacement`] is on.
 pub fn costs(
     econ: &Economics,
     fuel_l_per_day: f64,
     conventional_fuel_l_per_day: f64,
     plug_in_kwh_per_day: f64,
     initial: f64,
-    replacement: f64,
+    pack: f64,
+    life: BatteryLife,
     feasible: bool,
 ) -> Costs {
+    let replacement = life.replacements as f64 * pack;
     let days = econ.horizon_days();
     let fuel = fuel_l_per_day * econ.fuel_price_per_l * days;
     let conventional_fuel = conventional_fuel_l_per_day * econ.fuel_price_per_l * days;
@@ -174,7 +246,23 @@ pub fn costs(
         let y = saving / econ.years;
         if y > 0.0 { invested / y } else { f64::INFINITY }
     };
+    let flows = time_value::Flows {
+        initial,
+        fuel_saving_per_year: fuel_saving / econ.years,
+        plug_in_per_year: plug_in / econ.years,
+        replacement_pack: if econ.battery_replacement { pack } else { 0.0 },
+        replacements: if econ.battery_replacement {
+            life.replacements
+        } else {
+            0
+        },
+        life_years: life.life_years,
+    };
+    let rates = econ.rates();
     Costs {
+        npv: flows.npv(&rates),
+        irr: flows.irr(&rates),
+        discounted_payback_years: flows.discounted_payback(&rates),
         initial,
         plug_in,
         fuel,
