@@ -220,6 +220,18 @@ fn table(case: &Case, e: Option<&Evaluation>) -> String {
         format!("{:.2}", c.fuel_l * econ.co2_kg_per_l),
         r(&|e| format!("{:.2}", e.co2_kg_per_day)),
     );
+    if e.is_some() {
+        row(
+            "CO2 grid (plug-in) [kg/day]",
+            String::new(),
+            r(&|e| format!("{:.2}", e.grid_co2_kg_per_day)),
+        );
+        row(
+            "CO2 net saved [kg/day]",
+            String::new(),
+            r(&|e| format!("{:.2}", e.net_co2_saved_kg_per_day)),
+        );
+    }
     row(
         "engine on [s]",
         format!("{:.0}", c.engine_on_s),

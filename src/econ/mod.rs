@@ -33,6 +33,10 @@ pub struct Economics {
     pub charger_efficiency: f64,
     /// CO₂ per litre of gasoline, kg (2.31).
     pub co2_kg_per_l: f64,
+    /// CO₂ of grid electricity, kg/kWh, charged to the plug-in energy (0; the presets give
+    /// their grid's, with the source).
+    #[serde(default)]
+    pub grid_co2_kg_per_kwh: f64,
     /// Added to J for an infeasible design (1e9, eq. 4-8). It steers the optimisers' search
     /// away from infeasible designs; what counts as feasible is the evaluation's own flag.
     pub infeasible_penalty: f64,
@@ -91,7 +95,7 @@ impl Economics {
 /// Costs of one design against the conventional van (all over the horizon, in the
 /// economics' [`Money`]). Serialised with units in the field names (`initial_money`, …; the
 /// document that holds them names the currency); a payback that never comes is infinite,
-/// written `"inf"`, an IRR that does not exist `"nan"` ([`crate::nonfinite`]).
+/// written `"inf"`, an IRR that does not exist `"-inf"` ([`crate::nonfinite`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct Costs {
     /// Banks with tax, accessories and generator.
@@ -133,7 +137,8 @@ pub struct Costs {
     /// total saving at rate 0 and no escalation.
     #[serde(rename = "npv_money")]
     pub npv: f64,
-    /// Internal rate of return, per year (`NaN` when there is none).
+    /// Internal rate of return, per year (`−∞` when the design never earns its cost back,
+    /// `+∞` above 1000 % a year).
     #[serde(rename = "irr_per_year", with = "crate::nonfinite")]
     pub irr: f64,
     /// Years until the discounted savings repay the initial cost.

@@ -69,14 +69,21 @@ impl Flows {
         self.npv_at(r, r.discount)
     }
 
-    /// The internal rate of return: the rate in (−0.99, 10] at which the NPV is zero, by
-    /// bisection to 1e-9. `NaN` when there is none in that range (the NPV keeps one sign: a
-    /// design that never earns its cost back, or one that costs nothing).
+    /// The internal rate of return: the rate in [−0.99, 10] at which the NPV is zero, by
+    /// bisection to 1e-9. When the NPV keeps one sign over that range there is none: `−∞`
+    /// for a design that never earns its cost back (NPV < 0 even at −99 %), `+∞` for one
+    /// that earns more than 1000 % a year (never NaN, so evaluations compare equal).
     pub fn irr(&self, r: &Rates) -> f64 {
         let (mut lo, mut hi) = (-0.99, 10.0);
         let (f_lo, f_hi) = (self.npv_at(r, lo), self.npv_at(r, hi));
-        if !(f_lo.is_finite() && f_hi.is_finite()) || f_lo.signum() == f_hi.signum() {
-            return f64::NAN;
+        if f_lo.is_nan() || f_hi.is_nan() || (f_lo < 0.0 && f_hi < 0.0) {
+            return f64::NEG_INFINITY;
+        }
+        if f_lo > 0.0 && f_hi > 0.0 {
+            return f64::INFINITY;
+        }
+        if f_lo == 0.0 {
+            return lo;
         }
         for _ in 0..200 {
             let mid = 0.5 * (lo + hi);
@@ -181,7 +188,7 @@ mod tests {
             fuel_saving_per_year: 50.0,
             ..f
         };
-        assert!(never.irr(&R0).is_nan());
+        assert_eq!(never.irr(&R0), f64::NEG_INFINITY);
         assert_eq!(never.discounted_payback(&R0), f64::INFINITY);
     }
 }

@@ -276,8 +276,14 @@ pub struct Evaluation {
     pub flags: u32,
     pub feasible: bool,
     pub costs: Costs,
+    /// Tailpipe CO₂ of the RAPS van and of the conventional van, kg/day.
     pub co2_kg_per_day: f64,
     pub conventional_co2_kg_per_day: f64,
+    /// CO₂ of the plug-in electricity at the grid's intensity, kg/day
+    /// (`economics.grid_co2_kg_per_kwh`, docs/model.md §11).
+    pub grid_co2_kg_per_day: f64,
+    /// Tailpipe saved − grid added, kg/day.
+    pub net_co2_saved_kg_per_day: f64,
     /// Pack life from the chemistry's cycle-life curve and calendar life, years (infinite
     /// without cycle-life data or cycling; docs/model.md §11).
     #[serde(with = "crate::nonfinite")]
@@ -355,6 +361,9 @@ pub fn finish(case: &Case, d: &Design, model: &DesignModel, day: &DayTotals) -> 
         costs,
         co2_kg_per_day: day.fuel_l * econ_p.co2_kg_per_l,
         conventional_co2_kg_per_day: case.conventional.fuel_l * econ_p.co2_kg_per_l,
+        grid_co2_kg_per_day: plug_in_kwh * econ_p.grid_co2_kg_per_kwh,
+        net_co2_saved_kg_per_day: (case.conventional.fuel_l - day.fuel_l) * econ_p.co2_kg_per_l
+            - plug_in_kwh * econ_p.grid_co2_kg_per_kwh,
         battery_life_years: life.life_years,
         battery_replacements: life.replacements,
     }

@@ -17,6 +17,7 @@ mod fleet;
 mod fleet_analysis;
 mod fleet_report;
 mod fleet_sweep;
+mod fleet_verdict;
 mod fuzz_inputs;
 mod fuzz_logs;
 mod gpu_compare;

@@ -179,7 +179,7 @@ fn simulate_json_names_its_currency_and_carries_the_npv() {
     for key in ["npv_money", "objective_money", "total_saving_money"] {
         assert!(c[key].is_number(), "{key}: {c}");
     }
-    assert!(c["irr_per_year"].is_number() || c["irr_per_year"] == "nan");
+    assert!(c["irr_per_year"].is_number() || c["irr_per_year"] == "-inf");
     assert!(c.get("objective_usd").is_none());
     let us = run(&["--economics", "us_2025"]);
     assert_eq!(us["currency"], "USD-2025");
@@ -214,4 +214,25 @@ fn a_fleet_manifest_names_its_economics() {
         e.contains("fleet.toml:2") && e.contains("economics.preset"),
         "{e}"
     );
+}
+
+#[test]
+fn net_co2_charges_the_plug_in_to_the_grid() {
+    let at = |economics: &str| {
+        let p = params(Some(economics), &[]).unwrap();
+        let d = design(&p);
+        let intensity = p.economics.grid_co2_kg_per_kwh;
+        (sim::evaluate(&case_with(p), &d), intensity)
+    };
+    for name in ["thesis_ontario_2016", "us_2025", "canada_2025"] {
+        let (e, intensity) = at(name);
+        assert!(intensity > 0.0, "{name}: the preset names its grid");
+        assert!(e.plug_in_kwh > 0.0);
+        let tailpipe = e.conventional_co2_kg_per_day - e.co2_kg_per_day;
+        assert!((e.grid_co2_kg_per_day - e.plug_in_kwh * intensity).abs() < 1e-12);
+        assert!((e.net_co2_saved_kg_per_day - (tailpipe - e.grid_co2_kg_per_day)).abs() < 1e-9);
+        assert!(e.net_co2_saved_kg_per_day < tailpipe);
+    }
+    // The US-average grid (eGRID) is about ten times Ontario's.
+    assert!(at("us_2025").1 > 5.0 * at("canada_2025").1);
 }

@@ -175,8 +175,11 @@ fn json_and_exported_presets_load_back_identically() {
     let dir = tempfile::tempdir().unwrap();
     let export = dir.path().join("presets");
     let files = raps::params::export_presets(&export).unwrap();
-    // Every vehicle preset, the banks, the economics and the shipped service load.
-    assert_eq!(files.len(), raps::params::VEHICLES.len() + 3);
+    // Every vehicle preset, the banks, every economics preset and the shipped service load.
+    assert_eq!(
+        files.len(),
+        raps::params::VEHICLES.len() + raps::params::ECONOMICS_PRESETS.len() + 2
+    );
     let at = |n: &str| Some(export.join(n).display().to_string());
     let loaded = Params::load(&ParamSources {
         vehicle: at("gmc_savana_2500.toml"),

@@ -215,7 +215,7 @@ fn report_renders_markdown_html_svgs_and_csvs() {
     assert!(verdict < md.find("## Fuel").unwrap());
     assert!(md.contains("no design pays back") || md.contains("pays back within"));
     assert!(
-        md.contains("break even at a fuel price of $"),
+        md.contains("break even at a fuel price of C$"),
         "break-even price in the verdict"
     );
     assert!(

@@ -115,16 +115,19 @@ fn vehicle_scenarios_are_multi_case_batches_matching_the_reference() {
     assert_eq!(a.evaluator_calls, 3);
     let p = Params::defaults();
     let ds = designs(&p);
+    // The listed designs first, then the grid's optimum the analysis added.
+    let n = a.designs.len();
+    assert_eq!(n, ds.len() + 1);
     for (s, v) in a.values.iter().enumerate().take(4) {
         let sp = mc::scenario_params(&req.sources, &req.dists, v).unwrap();
         let case = Case::new(sp, req.cycle.clone(), req.service.clone()).unwrap();
         for (d, design) in ds.iter().enumerate() {
             let e = sim::evaluate(&case, design);
             assert_eq!(
-                a.outcomes.total_saving_money[s * ds.len() + d],
+                a.outcomes.total_saving_money[s * n + d],
                 e.costs.total_saving
             );
-            assert_eq!(a.outcomes.feasible[s * ds.len() + d], e.feasible);
+            assert_eq!(a.outcomes.feasible[s * n + d], e.feasible);
         }
     }
     // Deterministic for a seed.

@@ -119,8 +119,17 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
             amount(s.plan.saving_money, m)
         ),
     }));
-    b.push(Block::Table(tables::plan_table(s)));
-    b.push(figures::budget_curve(s)?);
+    if s.plan.picks.is_empty() {
+        // Nothing to list and a flat curve: say why instead.
+        let horizon = format!("{} years", verdict::trim(s.horizon_years));
+        b.push(Block::Paragraph(format!(
+            "Nothing is equipped, so there is no retrofit order and no budget curve. {}",
+            verdict::nothing_equipped(s, &horizon).replace("**", "")
+        )));
+    } else {
+        b.push(Block::Table(tables::plan_table(s)));
+        b.push(figures::budget_curve(s)?);
+    }
     b.push(Block::Heading(2, "The fleet-standard design".into()));
     match &s.standard {
         Some(st) => {

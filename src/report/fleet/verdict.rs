@@ -60,18 +60,7 @@ fn lead(s: &FleetStudy) -> String {
     let per_year = e.map(|e| e.net_saving_money_per_year).unwrap_or(0.0);
     let horizon = format!("{} years", trim(s.horizon_years));
     if equipped <= 0.0 {
-        return match p.budget_money {
-            Some(b) if b > 0.0 => format!(
-                "**No vehicle of the fleet's {} can be equipped with a RAPS that pays back within {horizon} for the {} budget.**",
-                count(total),
-                amount(b, m)
-            ),
-            _ => format!(
-                "**No RAPS design pays back within {horizon} on any of the fleet's {} {}.**",
-                count(total),
-                vehicles_word(total)
-            ),
-        };
+        return nothing_equipped(s, &horizon);
     }
     let first: Vec<String> = p
         .picks
@@ -91,15 +80,90 @@ fn lead(s: &FleetStudy) -> String {
         None => "(the manifest sets no capital budget)".into(),
     };
     format!(
-        "**Equipping {} of {} {} {within} saves {} over {horizon}** ({} a year in fuel less electricity) for {} of RAPS; first in line: {}.",
+        "**Equipping {} of {} {} {within} saves {} over {horizon}** ({} a year in fuel less electricity) for {} of RAPS; first in line: {}.{}",
         count(equipped),
         count(total),
         vehicles_word(total),
         amount(p.saving_money, m),
         amount(per_year, m),
         amount(p.capex_money, m),
-        first.join(", ")
+        first.join(", "),
+        budget_binds(s).unwrap_or_default()
     )
+}
+
+/// The binding constraint when nothing is equipped: no design pays back at these prices
+/// (with the lowest break-even fuel price), or the budget is too small for the cheapest
+/// design that pays back (and how much more would equip it).
+pub fn nothing_equipped(s: &FleetStudy, horizon: &str) -> String {
+    let m = s.currency;
+    let total = s.totals.vehicles;
+    let cheapest = s
+        .vehicles
+        .iter()
+        .flat_map(|r| {
+            r.options
+                .iter()
+                .filter(|o| o.feasible && o.saving_money > 0.0)
+                .map(move |o| (o.capex_money, r))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    match (cheapest, s.plan.budget_money) {
+        (Some((capex, r)), Some(b)) => format!(
+            "**The budget binds:** no RAPS that pays back within {horizon} fits the {} budget; {} more would equip {} (its cheapest design that pays back costs {}).",
+            amount(b, m),
+            amount(capex - b, m),
+            entry_name(r),
+            amount(capex, m)
+        ),
+        _ => {
+            let be = s
+                .vehicles
+                .iter()
+                .filter_map(|r| {
+                    r.optimum()
+                        .and_then(|o| o.break_even_money_per_l)
+                        .map(|p| (p, r))
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            let tail = match be {
+                Some((p, r)) => format!(
+                    ": break-even fuel price {} ({}, today {})",
+                    per_l(p, m),
+                    entry_name(r),
+                    s.fuel_prices
+                        .iter()
+                        .map(|(f, p)| format!("{f} {}", per_l(*p, m)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                None => String::new(),
+            };
+            format!(
+                "**Nothing pays back at these prices{tail}.** No RAPS design pays back within {horizon} on any of the fleet's {} {}, at any budget.",
+                count(total),
+                vehicles_word(total)
+            )
+        }
+    }
+}
+
+/// When the budget leaves a saving on the table: how much more would buy the next step
+/// of the saving-vs-capex curve, and what it saves.
+fn budget_binds(s: &FleetStudy) -> Option<String> {
+    let m = s.currency;
+    let b = s.plan.budget_money?;
+    let next = s
+        .plan
+        .frontier
+        .iter()
+        .filter(|f| f.capex_money > b && f.saving_money > s.plan.saving_money + 0.5)
+        .min_by(|x, y| x.capex_money.total_cmp(&y.capex_money))?;
+    Some(format!(
+        " The budget binds: {} more would save {} more.",
+        amount(next.capex_money - b, m),
+        amount(next.saving_money - s.plan.saving_money, m)
+    ))
 }
 
 /// A number without trailing zeros: `5`, `2.5`.
