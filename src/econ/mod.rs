@@ -221,19 +221,27 @@ pub fn replacements_within(horizon_years: f64, life_years: f64) -> u32 {
     }
 }
 
+/// The replacement packs of a design: the cost of one, and the battery life that says how
+/// many the horizon needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Packs {
+    pub pack: f64,
+    pub life: BatteryLife,
+}
+
 /// Costs and objective (eqs. 4-2…4-9) from daily fuel and plug-in energy, with the time
-/// value beside them. `pack` is the cost of one replacement pack and `life` the battery
-/// life; the replacements enter only when [`Economics::battery_replacement`] is on.
+/// value beside them. `packs` gives the cost of one replacement pack and the battery life;
+/// the replacements enter only when [`Economics::battery_replacement`] is on.
 pub fn costs(
     econ: &Economics,
     fuel_l_per_day: f64,
     conventional_fuel_l_per_day: f64,
     plug_in_kwh_per_day: f64,
     initial: f64,
-    pack: f64,
-    life: BatteryLife,
+    packs: Packs,
     feasible: bool,
 ) -> Costs {
+    let Packs { pack, life } = packs;
     let replacement = life.replacements as f64 * pack;
     let days = econ.horizon_days();
     let fuel = fuel_l_per_day * econ.fuel_price_per_l * days;

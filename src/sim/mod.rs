@@ -342,8 +342,10 @@ pub fn finish(case: &Case, d: &Design, model: &DesignModel, day: &DayTotals) -> 
         case.conventional.fuel_l,
         plug_in_kwh,
         case.initial_cost(d),
-        pack_cost,
-        life,
+        econ::Packs {
+            pack: pack_cost,
+            life,
+        },
         feasible,
     );
     Evaluation {
