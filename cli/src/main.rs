@@ -76,8 +76,9 @@ pub struct ModelArgs {
     /// Battery catalogue file, TOML or JSON (default: the six shipped banks).
     #[arg(long, id = "banks_file", value_name = "FILE")]
     pub banks: Option<String>,
-    /// Economics file, TOML or JSON (default: thesis prices).
-    #[arg(long, value_name = "FILE")]
+    /// Economics preset (thesis_ontario_2016, us_2025, canada_2025) or file, TOML or JSON
+    /// (default: thesis_ontario_2016, the thesis' CAD-2016 prices).
+    #[arg(long, value_name = "NAME|FILE")]
     pub economics: Option<String>,
     /// Override one parameter, e.g. `vehicle.body.cargo_mass_kg=500` (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]

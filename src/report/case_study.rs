@@ -35,8 +35,8 @@ RAPS saves fuel only by switching the engine off at stops, by regenerative braki
 plug-in energy. Our fuel savings are smaller than the thesis' and the paybacks longer; \
 [what the conclusion depends on](#what-the-conclusion-depends-on) shows how much a less \
 efficient reefer drive, and a higher idle fuel rate, would change that.",
-    "**Sales tax and the unexplained $200.** Initial costs are `1.13 × price × n + accessories + \
-generator` (docs/model.md §14); Table 4-5 adds a further $200 to every cell that we do not.",
+    "**Sales tax and the unexplained C$200.** Initial costs are `1.13 × price × n + accessories + \
+generator` (docs/model.md §14); Table 4-5 adds a further C$200 (CAD-2016) to every cell that we do not.",
     "**Bank prices.** Tables 4-5 and 4-6 price ANR26650 and GBS banks differently; we use the \
 per-bank prices of docs/model.md §13 in both.",
     "**Depth of discharge of lithium banks** is 70 % (the text), not 80 % (Table 3-1).",
@@ -74,24 +74,26 @@ fn title(s: &Study) -> String {
 /// currency).
 fn what_it_is(s: &Study) -> String {
     let e = &s.params.economics;
-    let shipped = *e == crate::params::Params::defaults().economics;
+    let m = e.money();
+    // The shipped economics preset these prices are, if any.
+    let preset = crate::params::ECONOMICS_PRESETS
+        .iter()
+        .find(|(_, t)| toml::from_str::<crate::econ::Economics>(t).is_ok_and(|p| p == *e))
+        .map(|(n, _)| format!("the `{n}` preset"))
+        .unwrap_or_else(|| "changed prices".into());
     let days: Vec<String> = s.cycles.iter().map(|c| day_phrase(&c.cycle)).collect();
     format!(
-        "Vehicle `{}`; {} {}; service load `{}`; economics: {} ({} fuel, ${:.2}/kWh electricity, \
-{} working days a year over {} years); amounts in US dollars (USD).",
+        "Vehicle `{}`; {} {}; service load `{}`; economics: {preset} ({} fuel, {} electricity, \
+{} working days a year over {} years); amounts in {m} ({}).",
         s.params.vehicle.name,
         if days.len() == 1 { "day" } else { "days" },
         days.join(" and "),
         s.service,
-        if shipped {
-            "the shipped prices"
-        } else {
-            "changed prices"
-        },
-        per_l(e.fuel_price_per_l),
-        e.electricity_price_per_kwh,
+        per_l(e.fuel_price_per_l, m),
+        crate::report::format::per_kwh(e.electricity_price_per_kwh, m),
         crate::report::format::number(e.days_per_year, 0),
         crate::report::format::number(e.years, 0),
+        m.symbol(),
     )
 }
 
@@ -119,7 +121,7 @@ with the lowest {:.0}-year cost J found by a genetic algorithm (GA) and by simul
 minimum that carries the service load up to what {} of batteries buys).{}",
         s.params.economics.years,
         s.config.soc_step,
-        crate::report::format::usd(s.config.battery_budget),
+        super::format::amount(s.config.battery_budget, s.params.economics.money()),
         if any_thesis {
             " This reproduces chapter 4 of the thesis; its values are shown beside ours with the \
 relative difference Δ."
@@ -278,6 +280,7 @@ pub fn write(
     let blocks = blocks(s, generated)?;
     let params = serde_json::json!({
         "raps_version": env!("CARGO_PKG_VERSION"),
+        "currency": s.params.economics.money(),
         "study": s.config,
         "ga": s.config.ga,
         "sa": s.config.sa,

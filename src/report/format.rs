@@ -1,5 +1,6 @@
 //! How the report writes numbers: table cells ([`money`], [`years`], [`delta`]) and prose
-//! ([`usd`], [`usd_signed`], [`per_l`]), plus the day names.
+//! ([`amount`], [`amount_signed`], [`per_l`], [`per_kwh`]: every amount with its currency's
+//! symbol, through [`amount`]), plus the day names.
 //!
 //! One number format everywhere, figures included ([`number`], [`signed`], [`grouped`]):
 //! the real minus sign U+2212 (never "−0"), thousands separators, Rust's `{:.N}` rounding at
@@ -7,6 +8,7 @@
 //! or other invisible characters. Figure ticks and
 //! value labels call these functions, so an axis reads like its bars.
 
+pub use crate::econ::Money;
 use crate::sim::Evaluation;
 
 /// A table cell in dollars with one decimal, thousands separators and the minus sign
@@ -91,19 +93,51 @@ fn signed_with(x: f64, decimals: usize, plus: &str, prefix: &str) -> String {
     format!("{sign}{prefix}{body}")
 }
 
-/// Whole dollars with thousands separators: `$3,472`, `−$1,499`.
-pub fn usd(x: f64) -> String {
-    signed_with(x, 0, "", "$")
+/// Whole units of `m` with thousands separators and its symbol: `C$3,472`, `−US$1,499`
+/// (the one rounding rule of amounts in prose: to the whole unit).
+pub fn amount(x: f64, m: Money) -> String {
+    if !x.is_finite() {
+        return "—".into();
+    }
+    let digits = format!("{:.0}", x.abs());
+    let mut grouped = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
+            grouped.push(',');
+        }
+        grouped.push(c);
+    }
+    let sym = m.symbol();
+    if x.round() < 0.0 {
+        format!("−{sym}{grouped}")
+    } else {
+        format!("{sym}{grouped}")
+    }
 }
 
-/// [`usd`] with a sign on gains too: `+$2,306`, `−$1,499`.
-pub fn usd_signed(x: f64) -> String {
-    signed_with(x, 0, "+", "$")
+/// [`amount`] with a sign on gains too: `+C$2,306`, `−C$1,499`.
+pub fn amount_signed(x: f64, m: Money) -> String {
+    if x.is_finite() && x.round() > 0.0 {
+        format!("+{}", amount(x, m))
+    } else {
+        amount(x, m)
+    }
 }
 
-/// A fuel price: `$1.94/L`.
-pub fn per_l(x: f64) -> String {
-    format!("${x:.2}/L")
+/// A fuel price to the cent: `C$1.94/L`.
+pub fn per_l(x: f64, m: Money) -> String {
+    format!("{}{x:.2}/L", m.symbol())
+}
+
+/// An electricity price to the cent: `C$0.14/kWh`.
+pub fn per_kwh(x: f64, m: Money) -> String {
+    format!("{}{x:.2}/kWh", m.symbol())
+}
+
+/// A header or label written with a bare `$` in the currency's symbol: `capex $` →
+/// `capex C$`, `$/L` → `C$/L`.
+pub fn in_currency(text: &str, m: Money) -> String {
+    text.replace('$', m.symbol())
 }
 
 /// The report's name for a shipped day, or the cycle's own name.
@@ -136,16 +170,19 @@ mod tests {
     use super::*;
 
     #[test]
-    fn dollars_read_as_dollars() {
-        assert_eq!(usd(3472.4), "$3,472");
-        assert_eq!(usd(-1498.7), "−$1,499");
-        assert_eq!(usd(999.4), "$999");
-        assert_eq!(usd(1_234_567.0), "$1,234,567");
-        assert_eq!(usd(-0.2), "$0");
-        assert_eq!(usd_signed(2305.6), "+$2,306");
-        assert_eq!(usd_signed(-2305.6), "−$2,306");
-        assert_eq!(per_l(1.9449), "$1.94/L");
-        assert_eq!(usd(f64::NAN), "—");
+    fn amounts_carry_their_currency() {
+        let cad = Money::THESIS;
+        let usd: Money = "USD-2025".parse().unwrap();
+        assert_eq!(amount(3472.4, cad), "C$3,472");
+        assert_eq!(amount(-1498.7, usd), "−US$1,499");
+        assert_eq!(amount(999.4, cad), "C$999");
+        assert_eq!(amount(1_234_567.0, cad), "C$1,234,567");
+        assert_eq!(amount(-0.2, cad), "C$0");
+        assert_eq!(amount(f64::INFINITY, cad), "—");
+        assert_eq!(amount_signed(2305.6, cad), "+C$2,306");
+        assert_eq!(amount_signed(-2305.6, usd), "−US$2,306");
+        assert_eq!(per_l(1.9449, cad), "C$1.94/L");
+        assert_eq!(per_kwh(0.131, usd), "US$0.13/kWh");
     }
 
     #[test]
@@ -159,7 +196,11 @@ mod tests {
         assert_eq!(signed(-5.0, 0), "−5");
         assert_eq!(signed(0.2, 0), "0");
         assert_eq!(grouped(-1000.0, 0), "1,000");
-        for s in [number(-5000.0, 0), usd(-953.0), usd_signed(-953.0)] {
+        for s in [
+            number(-5000.0, 0),
+            amount(-953.0, Money::THESIS),
+            amount_signed(-953.0, Money::THESIS),
+        ] {
             assert!(
                 s.chars().all(|c| !c.is_whitespace()
                     && !matches!(c, '\u{200b}'..='\u{200f}' | '\u{2060}' | '\u{feff}' | '-')),

@@ -177,9 +177,9 @@ impl Case {
         econ::initial_cost(
             &self.params.economics,
             d.banks,
-            cat.bank[d.bank].price_usd,
-            cat.chemistry_of(d.bank).accessories_usd,
-            self.params.vehicle.generator.price_usd,
+            cat.bank[d.bank].price_money,
+            cat.chemistry_of(d.bank).accessories_money,
+            self.params.vehicle.generator.price_money,
         )
     }
 
@@ -277,8 +277,14 @@ pub struct Evaluation {
     pub flags: u32,
     pub feasible: bool,
     pub costs: Costs,
+    /// Tailpipe CO₂ of the RAPS van and of the conventional van, kg/day.
     pub co2_kg_per_day: f64,
     pub conventional_co2_kg_per_day: f64,
+    /// CO₂ of the plug-in electricity at the grid's intensity, kg/day
+    /// (`economics.grid_co2_kg_per_kwh`, docs/model.md §11).
+    pub grid_co2_kg_per_day: f64,
+    /// Tailpipe saved − grid added, kg/day.
+    pub net_co2_saved_kg_per_day: f64,
     /// Pack life from the chemistry's cycle-life curve and calendar life, years (infinite
     /// without cycle-life data or cycling; docs/model.md §11).
     #[serde(with = "crate::nonfinite")]
@@ -330,14 +336,17 @@ pub fn finish(case: &Case, d: &Design, model: &DesignModel, day: &DayTotals) -> 
         full_cycles_per_day,
         chem.calendar_life_years,
     );
-    let pack_cost = econ::initial_cost(econ_p, d.banks, cat.bank[d.bank].price_usd, 0.0, 0.0);
+    let pack_cost = econ::initial_cost(econ_p, d.banks, cat.bank[d.bank].price_money, 0.0, 0.0);
     let costs = econ::costs(
         econ_p,
         day.fuel_l,
         case.conventional.fuel_l,
         plug_in_kwh,
         case.initial_cost(d),
-        life.replacements as f64 * pack_cost,
+        econ::Packs {
+            pack: pack_cost,
+            life,
+        },
         feasible,
     );
     Evaluation {
@@ -355,6 +364,9 @@ pub fn finish(case: &Case, d: &Design, model: &DesignModel, day: &DayTotals) -> 
         costs,
         co2_kg_per_day: day.fuel_l * econ_p.co2_kg_per_l,
         conventional_co2_kg_per_day: case.conventional.fuel_l * econ_p.co2_kg_per_l,
+        grid_co2_kg_per_day: plug_in_kwh * econ_p.grid_co2_kg_per_kwh,
+        net_co2_saved_kg_per_day: (case.conventional.fuel_l - day.fuel_l) * econ_p.co2_kg_per_l
+            - plug_in_kwh * econ_p.grid_co2_kg_per_kwh,
         battery_life_years: life.life_years,
         battery_replacements: life.replacements,
     }

@@ -16,7 +16,7 @@ const MIXED: &str = r#"
 name = "mixed"
 [economics]
 fuel_price_per_l = 1.8
-capital_budget_usd = 15000
+capital_budget_money = 15000
 [[vehicle]]
 id = "a"
 preset = "gmc_savana_2500"
@@ -70,13 +70,13 @@ fn grids() -> Vec<GridRequest> {
         GridRequest {
             banks: vec!["EV12_8DA_A".into(), "GBS_100AH_4S".into()],
             soc_step: 0.1,
-            battery_budget_usd: 3000.0,
+            battery_budget_money: 3000.0,
             ..GridRequest::default()
         },
         GridRequest {
             banks: vec!["EV12_8DA_A".into(), "GBS_100AH_4S".into()],
             soc_step: 0.05,
-            battery_budget_usd: 5000.0,
+            battery_budget_money: 5000.0,
             ..GridRequest::default()
         },
     ]
@@ -124,11 +124,11 @@ fn certified_search_finds_what_the_exhaustive_search_finds() {
             assert_eq!(c.by_count.len(), e.by_count.len());
             for (x, y) in c.by_count.iter().zip(&e.by_count) {
                 assert_eq!((&x.bank, x.banks), (&y.bank, y.banks));
-                assert_eq!(y.ceiling_usd, None);
-                match x.ceiling_usd {
-                    None => assert_eq!(x.saving_usd, y.saving_usd, "{at}: {x:?}"),
+                assert_eq!(y.ceiling_money, None);
+                match x.ceiling_money {
+                    None => assert_eq!(x.saving_money, y.saving_money, "{at}: {x:?}"),
                     Some(top) => assert!(
-                        x.saving_usd <= y.saving_usd && y.saving_usd <= top,
+                        x.saving_money <= y.saving_money && y.saving_money <= top,
                         "{at}: {x:?} against {y:?}"
                     ),
                 }

@@ -11,7 +11,7 @@ use crate::fleet::Fuel;
 use crate::fleet::analysis::FleetStudy;
 use crate::fleet::analysis::vehicle::VehicleResult;
 use crate::report::doc::Block;
-use crate::report::format::{per_l, usd, years};
+use crate::report::format::{amount, per_l, years};
 
 /// A vehicle count: whole numbers plainly, shares with one decimal.
 pub fn count(x: f64) -> String {
@@ -52,25 +52,15 @@ fn names(items: &[String], n: usize) -> String {
 
 /// The lead: the plan under the budget.
 fn lead(s: &FleetStudy) -> String {
+    let m = s.currency;
     let p = &s.plan;
     let e = s.totals.scenarios.last();
     let total = s.totals.vehicles;
     let equipped: f64 = p.picks.iter().map(|k| k.units).sum();
-    let per_year = e.map(|e| e.net_saving_usd_per_year).unwrap_or(0.0);
+    let per_year = e.map(|e| e.net_saving_money_per_year).unwrap_or(0.0);
     let horizon = format!("{} years", trim(s.horizon_years));
     if equipped <= 0.0 {
-        return match p.budget_usd {
-            Some(b) if b > 0.0 => format!(
-                "**No vehicle of the fleet's {} can be equipped with a RAPS that pays back within {horizon} for the {} budget.**",
-                count(total),
-                usd(b)
-            ),
-            _ => format!(
-                "**No RAPS design pays back within {horizon} on any of the fleet's {} {}.**",
-                count(total),
-                vehicles_word(total)
-            ),
-        };
+        return nothing_equipped(s, &horizon);
     }
     let first: Vec<String> = p
         .picks
@@ -85,20 +75,95 @@ fn lead(s: &FleetStudy) -> String {
             }
         })
         .collect();
-    let within = match p.budget_usd {
-        Some(b) => format!("within the {} budget", usd(b)),
+    let within = match p.budget_money {
+        Some(b) => format!("within the {} budget", amount(b, m)),
         None => "(the manifest sets no capital budget)".into(),
     };
     format!(
-        "**Equipping {} of {} {} {within} saves {} over {horizon}** ({} a year in fuel less electricity) for {} of RAPS; first in line: {}.",
+        "**Equipping {} of {} {} {within} saves {} over {horizon}** ({} a year in fuel less electricity) for {} of RAPS; first in line: {}.{}",
         count(equipped),
         count(total),
         vehicles_word(total),
-        usd(p.saving_usd),
-        usd(per_year),
-        usd(p.capex_usd),
-        first.join(", ")
+        amount(p.saving_money, m),
+        amount(per_year, m),
+        amount(p.capex_money, m),
+        first.join(", "),
+        budget_binds(s).unwrap_or_default()
     )
+}
+
+/// The binding constraint when nothing is equipped: no design pays back at these prices
+/// (with the lowest break-even fuel price), or the budget is too small for the cheapest
+/// design that pays back (and how much more would equip it).
+pub fn nothing_equipped(s: &FleetStudy, horizon: &str) -> String {
+    let m = s.currency;
+    let total = s.totals.vehicles;
+    let cheapest = s
+        .vehicles
+        .iter()
+        .flat_map(|r| {
+            r.options
+                .iter()
+                .filter(|o| o.feasible && o.saving_money > 0.0)
+                .map(move |o| (o.capex_money, r))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    match (cheapest, s.plan.budget_money) {
+        (Some((capex, r)), Some(b)) => format!(
+            "**The budget binds:** no RAPS that pays back within {horizon} fits the {} budget; {} more would equip {} (its cheapest design that pays back costs {}).",
+            amount(b, m),
+            amount(capex - b, m),
+            entry_name(r),
+            amount(capex, m)
+        ),
+        _ => {
+            let be = s
+                .vehicles
+                .iter()
+                .filter_map(|r| {
+                    r.optimum()
+                        .and_then(|o| o.break_even_money_per_l)
+                        .map(|p| (p, r))
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            let tail = match be {
+                Some((p, r)) => format!(
+                    ": break-even fuel price {} ({}, today {})",
+                    per_l(p, m),
+                    entry_name(r),
+                    s.fuel_prices
+                        .iter()
+                        .map(|(f, p)| format!("{f} {}", per_l(*p, m)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                None => String::new(),
+            };
+            format!(
+                "**Nothing pays back at these prices{tail}.** No RAPS design pays back within {horizon} on any of the fleet's {} {}, at any budget.",
+                count(total),
+                vehicles_word(total)
+            )
+        }
+    }
+}
+
+/// When the budget leaves a saving on the table: how much more would buy the next step
+/// of the saving-vs-capex curve, and what it saves.
+fn budget_binds(s: &FleetStudy) -> Option<String> {
+    let m = s.currency;
+    let b = s.plan.budget_money?;
+    let next = s
+        .plan
+        .frontier
+        .iter()
+        .filter(|f| f.capex_money > b && f.saving_money > s.plan.saving_money + 0.5)
+        .min_by(|x, y| x.capex_money.total_cmp(&y.capex_money))?;
+    Some(format!(
+        " The budget binds: {} more would save {} more.",
+        amount(next.capex_money - b, m),
+        amount(next.saving_money - s.plan.saving_money, m)
+    ))
 }
 
 /// A number without trailing zeros: `5`, `2.5`.
@@ -109,6 +174,7 @@ pub fn trim(x: f64) -> String {
 
 /// Which vehicles should get a RAPS.
 fn which(s: &FleetStudy) -> String {
+    let m = s.currency;
     let worth: Vec<&VehicleResult> = s.vehicles.iter().filter(|r| r.worth_equipping()).collect();
     let not: Vec<String> = s
         .vehicles
@@ -116,7 +182,7 @@ fn which(s: &FleetStudy) -> String {
         .filter(|r| !r.worth_equipping())
         .map(|r| match r.optimum() {
             None => format!("{} (no feasible design)", entry_name(r)),
-            Some(b) => format!("{} (best {})", entry_name(r), usd(b.saving_usd)),
+            Some(b) => format!("{} (best {})", entry_name(r), amount(b.saving_money, m)),
         })
         .collect();
     let w: f64 = worth.iter().map(|r| r.weight).sum();
@@ -134,6 +200,7 @@ fn which(s: &FleetStudy) -> String {
 
 /// Standard or per-vehicle designs.
 fn standard(s: &FleetStudy) -> String {
+    let m = s.currency;
     let Some(st) = &s.standard else {
         return "**Standard or per-vehicle:** no single pack saves money on any vehicle.".into();
     };
@@ -146,12 +213,12 @@ fn standard(s: &FleetStudy) -> String {
         .sum();
     format!(
         "**Standard or per-vehicle:** each vehicle's own optimum saves {} over the horizon; the standard pack **{}** (with each vehicle's best generator), fitted on the {} {} where it pays, saves {}: standardising costs **{}**, {:.1} % of the per-vehicle saving ({:.2} % of the fleet's total cost J).",
-        usd(st.optimum_saving_usd),
+        amount(st.optimum_saving_money, m),
         st.words(),
         count(fitted),
         vehicles_word(fitted),
-        usd(st.saving_usd),
-        usd(st.cost_usd()),
+        amount(st.saving_money, m),
+        amount(st.cost_money(), m),
         100.0 * st.cost_share_of_saving(),
         100.0 * st.cost_share_of_j()
     )
@@ -159,6 +226,7 @@ fn standard(s: &FleetStudy) -> String {
 
 /// Fuel, CO₂ and capex of the per-vehicle optima; the payback spread.
 fn fleet(s: &FleetStudy) -> String {
+    let m = s.currency;
     let t = &s.totals;
     let Some(opt) = t.scenarios.first() else {
         return String::new();
@@ -208,7 +276,7 @@ fn fleet(s: &FleetStudy) -> String {
         }),
         co2,
         by_fuel.join(", "),
-        usd(opt.capex_usd)
+        amount(opt.capex_money, m)
     )
 }
 
@@ -226,17 +294,18 @@ fn signed_pct(x: f64) -> String {
 
 /// Whole numbers with thousands separators.
 pub fn thousands(x: f64) -> String {
-    usd(x).trim_start_matches('$').replace("−$", "−")
+    amount(x, crate::econ::Money::THESIS).replace(crate::econ::Money::THESIS.symbol(), "")
 }
 
 /// Break-even fuel prices.
 fn break_even(s: &FleetStudy) -> Option<String> {
+    let m = s.currency;
     let mut be: Vec<(f64, &VehicleResult)> = s
         .vehicles
         .iter()
         .filter_map(|r| {
             r.optimum()
-                .and_then(|b| b.break_even_usd_per_l)
+                .and_then(|b| b.break_even_money_per_l)
                 .map(|p| (p, r))
         })
         .collect();
@@ -248,21 +317,21 @@ fn break_even(s: &FleetStudy) -> Option<String> {
     let prices: Vec<String> = s
         .fuel_prices
         .iter()
-        .map(|(f, p)| format!("{} {}", f, per_l(*p)))
+        .map(|(f, p)| format!("{} {}", f, per_l(*p, m)))
         .collect();
     Some(if be.len() == 1 {
         format!(
             "**Break-even fuel price:** {} for {} (today: {}).",
-            per_l(lo.0),
+            per_l(lo.0, m),
             entry_name(lo.1),
             prices.join(", ")
         )
     } else {
         format!(
             "**Break-even fuel price** of each vehicle's optimum: from {} ({}) to {} ({}); today: {}.",
-            per_l(lo.0),
+            per_l(lo.0, m),
             entry_name(lo.1),
-            per_l(hi.0),
+            per_l(hi.0, m),
             entry_name(hi.1),
             prices.join(", ")
         )

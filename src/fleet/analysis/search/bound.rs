@@ -27,15 +27,32 @@ use crate::sim::floor::fuel_floor_l;
 use rayon::prelude::*;
 
 /// The J floor of a design whose day burns at least `fuel_floor_l_per_day` and whose
-/// design-only cost is `initial_usd` (see the module documentation), $.
-pub fn cost_floor(econ: &Economics, fuel_floor_l_per_day: f64, initial_usd: f64) -> f64 {
-    econ::costs(econ, fuel_floor_l_per_day, 0.0, 0.0, initial_usd, 0.0, true).objective
+/// design-only cost is `initial_money` (see the module documentation), $.
+pub fn cost_floor(econ: &Economics, fuel_floor_l_per_day: f64, initial_money: f64) -> f64 {
+    // No replacement pack: the floor leaves out what only adds cost.
+    let packs = econ::Packs {
+        pack: 0.0,
+        life: econ::BatteryLife {
+            life_years: f64::INFINITY,
+            replacements: 0,
+        },
+    };
+    econ::costs(
+        econ,
+        fuel_floor_l_per_day,
+        0.0,
+        0.0,
+        initial_money,
+        packs,
+        true,
+    )
+    .objective
 }
 
-/// The saving ceiling of a design whose mean J is at least `cost_floor_usd`, for a vehicle
-/// whose conventional van costs `conventional_usd`, $.
-pub fn saving_ceiling(conventional_usd: f64, cost_floor_usd: f64) -> f64 {
-    conventional_usd - cost_floor_usd
+/// The saving ceiling of a design whose mean J is at least `cost_floor_money`, for a vehicle
+/// whose conventional van costs `conventional_money`, $.
+pub fn saving_ceiling(conventional_money: f64, cost_floor_money: f64) -> f64 {
+    conventional_money - cost_floor_money
 }
 
 /// One (bank, count) of the fleet grid: designs `first..first + pairs`.

@@ -217,7 +217,7 @@ impl Run<'_, '_> {
                 continue;
             }
             let w = fv.weight;
-            let conv = s.conventional_cost_usd();
+            let conv = s.conventional_cost_money();
             for (k, u) in units.iter().enumerate() {
                 let Some(r) = self.unit_local(v, u) else {
                     continue;
@@ -307,7 +307,7 @@ pub fn certified(
         if s.days == 0 {
             continue;
         }
-        let conv = s.conventional_cost_usd();
+        let conv = s.conventional_cost_money();
         let mut best = f64::INFINITY;
         let mut cands: Vec<(f64, f64)> = Vec::new();
         for sums in run.evaluated[v].values() {
@@ -319,7 +319,7 @@ pub fn certified(
             }
             let (gb, sc) = pack_best(sums, s.days, share);
             if sc.feasible && conv - sc.cost > 0.0 {
-                cands.push((sums[gb].initial_usd, conv - sums[gb].mean_cost()));
+                cands.push((sums[gb].initial_money, conv - sums[gb].mean_cost()));
             }
         }
         cands.sort_by(|a, b| a.0.total_cmp(&b.0));
