@@ -5,7 +5,6 @@
 
 use super::dist::Dist;
 use super::{Analysis, DesignStats, LEVELS, UncertaintyError};
-use crate::econ::Money;
 use crate::report::doc::{Block, Table};
 use crate::report::folder::{self, write_doc};
 use crate::report::format::amount;
@@ -196,15 +195,16 @@ fn dist_text(d: &Dist) -> String {
     }
 }
 
-fn design_row(s: &DesignStats, role: &str, m: Money) -> Vec<String> {
+fn design_row(s: &DesignStats, role: &str) -> Vec<String> {
     vec![
         s.design.clone(),
-        amount(s.nominal_total_saving_money, m),
-        amount(s.mean_total_saving_money, m),
-        amount(s.quantiles_total_saving_money[1], m),
-        amount(s.quantiles_total_saving_money[3], m),
-        amount(s.quantiles_total_saving_money[5], m),
-        amount(s.cvar_total_saving_money, m),
+        // The currency is in the header (one symbol per column, not per cell).
+        crate::report::format::number(s.nominal_total_saving_money, 0),
+        crate::report::format::number(s.mean_total_saving_money, 0),
+        crate::report::format::number(s.quantiles_total_saving_money[1], 0),
+        crate::report::format::number(s.quantiles_total_saving_money[3], 0),
+        crate::report::format::number(s.quantiles_total_saving_money[5], 0),
+        crate::report::format::number(s.cvar_total_saving_money, 0),
         share(s.p_payback_within_horizon),
         num(s.quantiles_payback_years[1]),
         share(s.p_feasible),
@@ -271,24 +271,24 @@ pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyErro
     });
     let mut rows: Vec<Vec<String>> = rep
         .iter()
-        .map(|(i, r)| design_row(&a.designs[*i], r, a.currency))
+        .map(|(i, r)| design_row(&a.designs[*i], r))
         .collect();
     for &i in order
         .iter()
         .filter(|i| !rep.iter().any(|r| r.0 == **i))
         .take(12)
     {
-        rows.push(design_row(&a.designs[i], "", a.currency));
+        rows.push(design_row(&a.designs[i], ""));
     }
     b.push(Block::Table(Table {
         header: [
             "design",
-            "nominal saving",
-            "mean",
-            "10 %",
-            "median",
-            "90 %",
-            &format!("CVaR {:.0} %", 100.0 * a.cvar_share),
+            &format!("nominal saving {}", m.symbol()),
+            &format!("mean {}", m.symbol()),
+            &format!("10 % {}", m.symbol()),
+            &format!("median {}", m.symbol()),
+            &format!("90 % {}", m.symbol()),
+            &format!("CVaR {:.0} % {}", 100.0 * a.cvar_share, m.symbol()),
             "P(payback ≤ horizon)",
             "median payback [y]",
             "P(feasible)",
