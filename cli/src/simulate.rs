@@ -5,9 +5,7 @@ use super::{ModelArgs, load_cycle, write_atomic};
 use anyhow::Result;
 use clap::Args;
 use raps::design::Design;
-use raps::sim::ledger::IDENTITIES;
 use raps::sim::{self, Case, Evaluation, Ledger, trace};
-use serde_json::json;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
@@ -59,32 +57,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     }
 
     if a.json {
-        let out = json!({
-            "cycle": {
-                "name": case.cycle.name,
-                "source": case.cycle.source,
-                "duration_s": case.cycle.duration_s(),
-                "distance_km": case.cycle.distance_km(),
-            },
-            "service_load": case.service.name,
-            "conventional": {
-                "fuel_l_per_day": case.conventional.fuel_l,
-                "co2_kg_per_day": case.conventional.fuel_l * case.params.economics.co2_kg_per_l,
-                "engine_on_s": case.conventional.engine_on_s,
-                "idle_s": case.conventional.idle_s,
-                "overload_steps": case.conventional.overload_steps,
-                "service_kwh": case.conventional.service_j / 3.6e6,
-                "fuel_cost_horizon": case.conventional.fuel_l * case.params.economics.fuel_price_per_l * case.params.economics.horizon_days(),
-                "ledger": ledger_json(&case.conventional.ledger),
-            },
-            "raps": eval.map(|e| {
-                let mut v = evaluation_json(&case, &e);
-                if let Some(l) = &ledger {
-                    v["ledger"] = ledger_json(l);
-                }
-                v
-            }),
-        });
+        let out = sim::json::document(&case, design.as_ref());
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         print!("{}", table(&case, eval.as_ref()));
@@ -94,20 +67,6 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// A ledger as JSON: its terms (J), each identity's residual (J) and the closure (largest
-/// |residual| relative to the fuel energy).
-pub fn ledger_json(l: &Ledger) -> serde_json::Value {
-    let mut v = serde_json::to_value(l).unwrap_or_default();
-    let residuals: serde_json::Map<String, serde_json::Value> = IDENTITIES
-        .iter()
-        .zip(l.residuals())
-        .map(|(n, r)| (n.to_string(), json!(r)))
-        .collect();
-    v["residuals_j"] = serde_json::Value::Object(residuals);
-    v["closure"] = json!(l.closure());
-    v
 }
 
 /// The energy ledgers as a table in kWh/day, conventional van and RAPS van side by side.
@@ -177,24 +136,6 @@ fn ledger_table(conv: &Ledger, raps: Option<&Ledger>) -> String {
             .unwrap_or_default()
     );
     s
-}
-
-/// One evaluation as JSON, with the design named.
-pub fn evaluation_json(case: &Case, e: &Evaluation) -> serde_json::Value {
-    let mut v = serde_json::to_value(e).unwrap_or_default();
-    v["design_label"] = json!(e.design.label(&case.params.banks));
-    v["bank_name"] = json!(case.params.banks.bank[e.design.bank].name);
-    v["flag_names"] = json!(sim::flag::names(e.flags));
-    v["out_of_bounds"] = json!(out_of_bounds(case, &e.design));
-    v
-}
-
-/// Which bound of docs/model.md §12 the design breaks, if any (a design outside the bounds
-/// is simulated all the same, and said to be outside).
-fn out_of_bounds(case: &Case, d: &raps::design::Design) -> Option<String> {
-    let bb =
-        raps::design::BankBounds::new(&case.params.banks, d.bank, case.peak_service_w, u32::MAX);
-    bb.check(d).err().map(|e| e.to_string())
 }
 
 fn table(case: &Case, e: Option<&Evaluation>) -> String {
@@ -293,7 +234,7 @@ fn table(case: &Case, e: Option<&Evaluation>) -> String {
         row(
             "design bounds (§12)",
             String::new(),
-            r(&|e| out_of_bounds(case, &e.design).unwrap_or_else(|| "inside".into())),
+            r(&|e| sim::json::out_of_bounds(case, &e.design).unwrap_or_else(|| "inside".into())),
         );
     }
     let years = econ.years;

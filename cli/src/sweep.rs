@@ -45,8 +45,10 @@ pub struct SweepArgs {
     /// Budget that sets the default largest bank count per bank, $ (tax included).
     #[arg(long, default_value_t = 5000.0, allow_negative_numbers = true)]
     pub battery_budget: f64,
-    /// Write every result to this CSV (streamed; resumable; columns in docs/sweep-csv.md).
-    #[arg(long, value_name = "FILE.csv")]
+    /// Write every result to this CSV (streamed; resumable; columns in docs/sweep-csv.md),
+    /// or Parquet when it ends in `.parquet` (the same columns; streamed as CSV to
+    /// FILE.partial, encoded at the finish).
+    #[arg(long, value_name = "FILE.csv|FILE.parquet")]
     pub out: Option<PathBuf>,
     /// Evaluate only shard K of N (0 ≤ K < N) of the grid.
     #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
@@ -76,11 +78,12 @@ pub struct SweepArgs {
 
 #[derive(Debug, Args)]
 pub struct MergeArgs {
-    /// Merged CSV to write (a `.summary.json` is written beside it).
-    #[arg(long, value_name = "FILE.csv")]
+    /// Merged CSV to write, or Parquet when it ends in `.parquet` (a `.summary.json` is
+    /// written beside it).
+    #[arg(long, value_name = "FILE.csv|FILE.parquet")]
     pub out: PathBuf,
-    /// Finished shard CSVs (each with its `.summary.json`).
-    #[arg(required = true, value_name = "SHARD.csv")]
+    /// Finished shards, CSV or Parquet (each with its `.summary.json`).
+    #[arg(required = true, value_name = "SHARD")]
     pub shards: Vec<PathBuf>,
     /// How many best designs to print per cycle (≥ 1).
     #[arg(long, default_value_t = 10)]

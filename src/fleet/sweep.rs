@@ -19,9 +19,10 @@ use super::designs::FleetDesigns;
 use super::engine::{self, Consumer, EngineConfig, EngineStats, Outcome, Position};
 use super::survey::Survey;
 use super::sweep_record::{
-    COLUMNS, Check, FORMAT, FleetManifest, FleetSummary, MANIFEST_KIND, SUMMARY_KIND, SweepVehicle,
-    layout_of, row,
+    COLUMNS, Check, FORMAT, FleetManifest, FleetSummary, KINDS, MANIFEST_KIND, SUMMARY_KIND,
+    SweepVehicle, TABLE, layout_of, row,
 };
+use crate::sweep::verified::parquet::{FileRecord, Kind};
 use super::{Fleet, FleetError};
 use crate::design::Design;
 use crate::eval::Evaluator;
@@ -77,7 +78,7 @@ pub fn sweep_vehicles(fleet: &Fleet, survey: &Survey, designs: &FleetDesigns) ->
 pub fn check_out(out: &Path) -> Result<(), SweepError> {
     verified::check_out(
         out,
-        &|sp: &Path| FleetSummary::load(sp).map(|s| (s.bytes, s.hash)),
+        &|sp: &Path| FleetSummary::load(sp).map(|s| s.file_identity()),
         &|mp: &Path| {
             FleetManifest::load(mp)
                 .ok()
@@ -215,7 +216,7 @@ impl FleetSink {
         let m = &self.manifest;
         let backends: std::collections::BTreeSet<&str> =
             m.parts.iter().map(|p| p.backend.as_str()).collect();
-        let s = FleetSummary {
+        let mut s = FleetSummary {
             kind: SUMMARY_KIND.into(),
             format: FORMAT,
             fingerprint: m.fingerprint.clone(),
@@ -235,8 +236,15 @@ impl FleetSink {
             } else {
                 0.0
             },
+            parquet: None,
         };
-        self.csv.finish(&self.manifest, &s.to_json())?;
+        s.parquet = self.csv.finish(&self.manifest, TABLE, &|rec| {
+            FleetSummary {
+                parquet: rec,
+                ..s.clone()
+            }
+            .to_json()
+        })?;
         Ok(s)
     }
 }
@@ -311,6 +319,9 @@ impl Rows for MergeRows {
     fn columns(&self) -> &[&str] {
         COLUMNS
     }
+    fn kinds(&self) -> &[Kind] {
+        KINDS
+    }
     fn per_index(&self) -> u64 {
         1
     }
@@ -337,6 +348,9 @@ impl ShardSummary for FleetSummary {
     }
     fn elapsed_s(&self) -> f64 {
         self.elapsed_s
+    }
+    fn encoded(&self) -> Option<&FileRecord> {
+        self.parquet.as_ref()
     }
     fn differs(&self, o: &FleetSummary) -> Option<Differs> {
         let ids = |s: &FleetSummary| s.vehicles.iter().map(|v| v.id.clone()).collect::<Vec<_>>();
@@ -369,7 +383,7 @@ pub fn merge(inputs: &[&Path], out: &Path) -> Result<(FleetSummary, Vec<String>)
         },
     )?;
     let first = &joined.shards[0];
-    let summary = FleetSummary {
+    let mut summary = FleetSummary {
         kind: SUMMARY_KIND.into(),
         format: FORMAT,
         fingerprint: first.fingerprint.clone(),
@@ -385,8 +399,15 @@ pub fn merge(inputs: &[&Path], out: &Path) -> Result<(FleetSummary, Vec<String>)
         parts: joined.parts.clone(),
         backend: joined.backend.clone(),
         elapsed_s: joined.elapsed_s,
+        parquet: None,
     };
     let notices = joined.notices.clone();
-    joined.install(&summary.to_json())?;
+    summary.parquet = joined.install(TABLE, &|rec| {
+        FleetSummary {
+            parquet: rec,
+            ..summary.clone()
+        }
+        .to_json()
+    })?;
     Ok((summary, notices))
 }

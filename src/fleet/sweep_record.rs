@@ -9,6 +9,7 @@ use super::engine::{Block, Layout, Outcome};
 use crate::design::Design;
 use crate::sweep::csv::{flag_names, number};
 use crate::sweep::verified::Part;
+use crate::sweep::verified::parquet::{FileRecord, Kind, Table};
 use crate::sweep::verified::{RowProblem, Tracked};
 use crate::sweep::{Shard, SweepError};
 use serde::{Deserialize, Serialize};
@@ -41,6 +42,28 @@ pub const COLUMNS: &[&str] = &[
     "initial_cost_usd",
     "replacement_cost_usd",
 ];
+
+/// Each column's kind in Parquet, in [`COLUMNS`] order.
+pub const KINDS: &[Kind] = &{
+    let mut k = [Kind::F64; 19];
+    k[0] = Kind::U64;
+    k[1] = Kind::Str;
+    k[2] = Kind::U64;
+    k[3] = Kind::Str;
+    k[4] = Kind::U64;
+    k[5] = Kind::Str;
+    k[6] = Kind::U32;
+    k[9] = Kind::Bool;
+    k[10] = Kind::U32;
+    k[11] = Kind::Str;
+    k
+};
+
+/// The fleet sweep's columns and kinds.
+pub const TABLE: Table<'static> = Table {
+    columns: COLUMNS,
+    kinds: KINDS,
+};
 
 /// One vehicle entry of a fleet sweep: its block of the global index.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -130,6 +153,20 @@ pub struct FleetSummary {
     pub parts: Vec<Part>,
     pub backend: String,
     pub elapsed_s: f64,
+    /// The Parquet file when `OUT` is one (`rows`, `bytes` and `hash` are then those of
+    /// the canonical CSV it holds); absent for a CSV.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parquet: Option<FileRecord>,
+}
+
+impl FleetSummary {
+    /// Bytes and hash of the file itself, and the hash of the canonical CSV.
+    pub fn file_identity(&self) -> (u64, String, String) {
+        match &self.parquet {
+            Some(p) => (p.bytes, p.hash.clone(), self.hash.clone()),
+            None => (self.bytes, self.hash.clone(), self.hash.clone()),
+        }
+    }
 }
 
 impl Tracked for FleetManifest {

@@ -1,9 +1,11 @@
 //! Simulation of one day: the case (vehicle, cycle, service load, prices) and its
 //! design-independent step table ([`steps`]), the RAPS day ([`raps`]), the conventional
 //! van's day ([`conventional`]), the energy ledger ([`ledger`]), traces ([`trace`]), and
-//! [`evaluate`], which turns a day into the docs/model.md §15 outputs.
+//! [`evaluate`], which turns a day into the docs/model.md §15 outputs; [`json`] is the
+//! `simulate --json` document.
 
 pub mod conventional;
+pub mod json;
 pub mod ledger;
 pub mod raps;
 pub mod steps;

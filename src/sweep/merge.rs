@@ -1,4 +1,4 @@
-//! Joining the shards of one sweep: the same CSV and leaders as a single run, from data
+//! Joining the shards of one sweep (CSV or Parquet): the same file and leaders as a single run, from data
 //! that has been checked, not trusted.
 //!
 //! Every shard's summary must read back and agree with the others (fingerprint, grid size,
@@ -10,7 +10,8 @@
 //! (it is built in a temporary file, removed on any error) and its summary written. The
 //! file checks are [`super::verified`]'s, which the fleet sweep shares.
 
-use super::csv::{COLUMNS, parse_row};
+use super::csv::{COLUMNS, KINDS, TABLE, parse_row};
+use super::verified::parquet::{FileRecord, Kind};
 use super::leaders::Leaders;
 use super::record::{FORMAT, SUMMARY_KIND, Summary};
 use super::run::Result;
@@ -44,6 +45,9 @@ impl ShardSummary for Summary {
     fn elapsed_s(&self) -> f64 {
         self.elapsed_s
     }
+    fn encoded(&self) -> Option<&FileRecord> {
+        self.parquet.as_ref()
+    }
     fn differs(&self, o: &Summary) -> Option<Differs> {
         let names = |s: &Summary| s.cycles.iter().map(|c| c.name.clone()).collect::<Vec<_>>();
         let ks = |s: &Summary| s.leaders.iter().map(|l| l.k).collect::<Vec<_>>();
@@ -69,7 +73,7 @@ pub fn merge(inputs: &[&Path], out: &Path) -> Result<Merged> {
         },
     )?;
     let (first, leaders) = (&joined.shards[0], joined.rows.leaders.clone());
-    let summary = Summary {
+    let mut summary = Summary {
         kind: SUMMARY_KIND.into(),
         format: FORMAT,
         fingerprint: first.fingerprint.clone(),
@@ -86,9 +90,16 @@ pub fn merge(inputs: &[&Path], out: &Path) -> Result<Merged> {
         backend: joined.backend.clone(),
         elapsed_s: joined.elapsed_s,
         leaders,
+        parquet: None,
     };
     let notices = joined.notices.clone();
-    joined.install(&summary.to_json())?;
+    summary.parquet = joined.install(TABLE, &|rec| {
+        Summary {
+            parquet: rec,
+            ..summary.clone()
+        }
+        .to_json()
+    })?;
     Ok(Merged { summary, notices })
 }
 
@@ -102,6 +113,10 @@ struct SweepRows {
 impl Rows for SweepRows {
     fn columns(&self) -> &[&str] {
         COLUMNS
+    }
+
+    fn kinds(&self) -> &[Kind] {
+        KINDS
     }
 
     fn per_index(&self) -> u64 {

@@ -13,6 +13,7 @@
 
 use super::leaders::Leaders;
 use super::verified::Part;
+use super::verified::parquet::FileRecord;
 use super::{Shard, SweepError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -89,6 +90,20 @@ pub struct Summary {
     pub backend: String,
     pub elapsed_s: f64,
     pub leaders: Vec<Leaders>,
+    /// The Parquet file when `OUT` is one (`rows`, `bytes` and `hash` are then those of
+    /// the canonical CSV it holds); absent for a CSV.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parquet: Option<FileRecord>,
+}
+
+impl Summary {
+    /// Bytes and hash of the file itself, and the hash of the canonical CSV.
+    pub fn file_identity(&self) -> (u64, String, String) {
+        match &self.parquet {
+            Some(p) => (p.bytes, p.hash.clone(), self.hash.clone()),
+            None => (self.bytes, self.hash.clone(), self.hash.clone()),
+        }
+    }
 }
 
 fn bad(path: &Path, problem: impl Into<String>) -> SweepError {

@@ -276,7 +276,7 @@ impl CsvSink {
         let m = self.manifest.clone();
         let backends: std::collections::BTreeSet<&str> =
             m.parts.iter().map(|p| p.backend.as_str()).collect();
-        let summary = Summary {
+        let mut summary = Summary {
             kind: SUMMARY_KIND.into(),
             format: FORMAT,
             fingerprint: m.fingerprint.clone(),
@@ -297,8 +297,15 @@ impl CsvSink {
                 0.0
             },
             leaders: m.leaders.clone(),
+            parquet: None,
         };
-        self.csv.finish(&self.manifest, &summary.to_json())?;
+        summary.parquet = self.csv.finish(&self.manifest, sweep_csv::TABLE, &|rec| {
+            Summary {
+                parquet: rec,
+                ..summary.clone()
+            }
+            .to_json()
+        })?;
         Ok(summary)
     }
 }

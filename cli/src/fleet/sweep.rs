@@ -22,8 +22,9 @@ pub struct SweepArgs {
     /// The fleet manifest (TOML).
     pub manifest: PathBuf,
     /// Output CSV (columns in docs/fleet.md), with FILE.csv.summary.json; FILE.csv.partial
-    /// and its manifest while running. A new path or an earlier fleet sweep's CSV.
-    #[arg(long, value_name = "FILE.csv")]
+    /// and its manifest while running. A new path or an earlier fleet sweep's CSV. Parquet
+    /// (the same columns, encoded at the finish) when it ends in `.parquet`.
+    #[arg(long, value_name = "FILE.csv|FILE.parquet")]
     pub out: PathBuf,
     /// Evaluate only shard K of N (0 ≤ K < N): a contiguous range of the (vehicle, day,
     /// generator, design) index.
@@ -46,10 +47,10 @@ pub struct SweepArgs {
 
 #[derive(Debug, Args)]
 pub struct MergeArgs {
-    /// Merged CSV (a new path or an earlier merge).
-    #[arg(long, value_name = "FILE.csv")]
+    /// Merged CSV (a new path or an earlier merge); Parquet when it ends in `.parquet`.
+    #[arg(long, value_name = "FILE.csv|FILE.parquet")]
     pub out: PathBuf,
-    /// Finished shard CSVs (each with its .summary.json).
+    /// Finished shards, CSV or Parquet (each with its .summary.json).
     #[arg(required = true)]
     pub shards: Vec<PathBuf>,
 }

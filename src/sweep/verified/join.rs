@@ -18,12 +18,17 @@ pub struct Piece<'a> {
     pub rows: u64,
     pub bytes: u64,
     pub hash: &'a str,
+    /// The Parquet file when the shard is one (its rows, bytes and hash are then those of
+    /// the canonical CSV it decodes to).
+    pub encoded: Option<&'a super::parquet::FileRecord>,
 }
 
 /// How the rows of a merge are checked.
 pub trait Rows {
     /// The header's fields.
     fn columns(&self) -> &[&str];
+    /// Each column's kind (how it is typed in Parquet).
+    fn kinds(&self) -> &[super::parquet::Kind];
     /// Rows per index (the sweep: one per cycle).
     fn per_index(&self) -> u64;
     /// Checks record `rec`, the `k`-th row of its index (0-based); returns the index it
@@ -144,11 +149,25 @@ fn write_merged(
 /// Returns the index range its rows hold.
 fn check_piece(p: &Piece<'_>, w: &mut Out, rows: &mut dyn Rows, tmp: &Path) -> Result<(u64, u64)> {
     let at_line = |line: u64| PathBuf::from(format!("{}:{line}", p.path.display()));
-    let f = std::fs::File::open(p.path).map_err(|e| FsError::new("opening", p.path, e))?;
+    let source: Box<dyn Read> = match p.encoded {
+        None => {
+            let f = std::fs::File::open(p.path).map_err(|e| FsError::new("opening", p.path, e))?;
+            Box::new(std::io::BufReader::with_capacity(1 << 20, f))
+        }
+        // A Parquet shard is checked as the CSV it decodes to (hash and all).
+        Some(rec) => {
+            let table = super::parquet::Table {
+                columns: rows.columns(),
+                kinds: rows.kinds(),
+            };
+            let text = super::parquet::decode_file(p.path, rec, table)?;
+            Box::new(std::io::Cursor::new(text))
+        }
+    };
     let mut r = ::csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
-        .from_reader(Hashing::new(std::io::BufReader::with_capacity(1 << 20, f)));
+        .from_reader(Hashing::new(source));
     let per = rows.per_index().max(1);
     let mut n = 0u64;
     let mut start = None;

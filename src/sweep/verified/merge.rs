@@ -2,11 +2,13 @@
 //! `raps fleet merge`): refuse an `--out` that is one of the inputs, lock and check `OUT`,
 //! read every shard's summary, refuse shards of another sweep naming the field that
 //! differs, join the rows (each checked by the sweep's [`Rows`]) into a temporary file,
-//! and say when the shards came from different backends. The caller builds its summary
+//! and say when the shards came from different backends. Parquet shards are checked as the
+//! CSV they decode to; a Parquet `OUT` is the joined CSV encoded. The caller builds its summary
 //! from the [`Joined`] result and seals it with [`Joined::install`].
 
 use super::files::{Part, summary_path};
 use super::join::{Piece, Rows, build_merged, install};
+use super::parquet::{Encoding, FileRecord, Table, encode_file};
 use crate::fsio::OutputLock;
 use crate::sweep::SweepError;
 use std::collections::BTreeSet;
@@ -27,6 +29,8 @@ pub trait ShardSummary: Sized {
     /// What evaluated each range.
     fn parts(&self) -> &[Part];
     fn elapsed_s(&self) -> f64;
+    /// The Parquet file, when the shard is one.
+    fn encoded(&self) -> Option<&super::parquet::FileRecord>;
     /// The first field in which two shards' sweeps differ, with its value in each
     /// (`self`'s first), or `None` for shards of one sweep.
     fn differs(&self, other: &Self) -> Option<Differs>;
@@ -78,9 +82,29 @@ pub struct Joined<S, R> {
 }
 
 impl<S, R> Joined<S, R> {
-    /// Puts the joined CSV in place with its summary `summary_json` (both or neither).
-    pub fn install(self, summary_json: &str) -> Result<()> {
-        install(&self.tmp, &self.out, summary_json)
+    /// Puts the joined file in place with its summary (both or neither): the CSV, or, when
+    /// `OUT` ends in `.parquet`, the CSV encoded as `table`; `summary` makes the summary's
+    /// JSON from the Parquet file's record (`None` for a CSV). Returns that record.
+    pub fn install(
+        self,
+        table: Table<'_>,
+        summary: &dyn Fn(Option<FileRecord>) -> String,
+    ) -> Result<Option<FileRecord>> {
+        match Encoding::of(&self.out) {
+            Encoding::Csv => install(&self.tmp, &self.out, &summary(None)).map(|()| None),
+            Encoding::Parquet => {
+                let pq = crate::fsio::temp_sibling(&self.out, "tmp");
+                let encoded = encode_file(&self.tmp, &pq, table);
+                let _ = std::fs::remove_file(&self.tmp);
+                match encoded {
+                    Ok(rec) => install(&pq, &self.out, &summary(Some(rec.clone()))).map(|()| Some(rec)),
+                    Err(e) => {
+                        let _ = std::fs::remove_file(&pq);
+                        Err(e)
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -157,6 +181,7 @@ pub fn merge_shards<S: ShardSummary, R: Rows>(
                 rows,
                 bytes,
                 hash,
+                encoded: s.encoded(),
             }
         })
         .collect();

@@ -15,6 +15,8 @@
 //!   mixed-backend notice) for any [`ShardSummary`].
 //! - [`check_out`]: `OUT` may be written only when absent or a CSV whose summary records its
 //!   exact size and hash.
+//! - [`parquet`]: an `OUT` ending in `.parquet` is the canonical CSV encoded at the finish
+//!   (and decoded back, and proven against the CSV's hash, by a merge).
 
 use super::SweepError;
 use crate::fsio::{FsError, OutputLock, write_atomic};
@@ -27,6 +29,7 @@ use std::path::{Path, PathBuf};
 mod files;
 mod join;
 mod merge;
+pub mod parquet;
 pub use join::{Piece, RowProblem, Rows, build_merged, install};
 pub use merge::{Differs, Joined, ShardSummary, merge_shards};
 
@@ -306,9 +309,16 @@ impl Partial {
         Ok(write_atomic(&manifest_path(&self.out), json(m).as_bytes())?)
     }
 
-    /// Finishes: checks the range is done, writes `summary` (JSON) beside `OUT`, renames the
-    /// partial file to `OUT`, removes the manifest and releases the lock.
-    pub fn finish<M: Tracked>(mut self, m: &M, summary: &str) -> Result<()> {
+    /// Finishes: checks the range is done, writes the summary (`summary` of the Parquet
+    /// file's record when `OUT` ends in `.parquet`, the partial CSV then encoded as `table`)
+    /// beside `OUT`, puts the file in place as `OUT`, removes the manifest and releases the
+    /// lock. Returns the Parquet file's record (`None` for a CSV).
+    pub fn finish<M: Tracked>(
+        mut self,
+        m: &M,
+        table: parquet::Table<'_>,
+        summary: &dyn Fn(Option<parquet::FileRecord>) -> String,
+    ) -> Result<Option<parquet::FileRecord>> {
         self.checkpoint(m)?;
         let (_, next, end) = m.span();
         if next != end {
@@ -318,13 +328,34 @@ impl Partial {
         }
         let part = partial_path(&self.out);
         let out = self.out.clone();
-        write_atomic(&summary_path(&out), summary.as_bytes())?;
-        std::fs::rename(&part, &out)
-            .map_err(|e| FsError::new(format!("renaming {} to", part.display()), &out, e))?;
+        let record = match parquet::Encoding::of(&out) {
+            parquet::Encoding::Csv => {
+                write_atomic(&summary_path(&out), summary(None).as_bytes())?;
+                std::fs::rename(&part, &out).map_err(|e| {
+                    FsError::new(format!("renaming {} to", part.display()), &out, e)
+                })?;
+                None
+            }
+            parquet::Encoding::Parquet => {
+                let tmp = crate::fsio::temp_sibling(&out, "tmp");
+                let placed = parquet::encode_file(&part, &tmp, table).and_then(|rec| {
+                    write_atomic(&summary_path(&out), summary(Some(rec.clone())).as_bytes())?;
+                    std::fs::rename(&tmp, &out).map_err(|e| {
+                        FsError::new(format!("renaming {} to", tmp.display()), &out, e)
+                    })?;
+                    Ok(rec)
+                });
+                let rec = placed.inspect_err(|_| {
+                    let _ = std::fs::remove_file(&tmp);
+                })?;
+                std::fs::remove_file(&part).map_err(|e| FsError::new("removing", &part, e))?;
+                Some(rec)
+            }
+        };
         crate::fsio::sync_dir(crate::fsio::parent_dir(&out))?;
         std::fs::remove_file(manifest_path(&out))
             .map_err(|e| FsError::new("removing", manifest_path(&out), e))?;
-        Ok(())
+        Ok(record)
     }
 
     /// Gives up a sweep that has not evaluated anything yet (see
@@ -393,13 +424,14 @@ fn check_tail<M: Tracked>(
     Ok(())
 }
 
-/// Checks that `out` may be written: absent, or a CSV raps wrote — its summary (read by
-/// `summary`, giving the recorded bytes and hash) matches the file, or an interrupted
-/// finish left the finished partial file whose manifest (read by `manifest`, giving whether
-/// it is finished and its hash) has the summary's hash.
+/// Checks that `out` may be written: absent, or a file raps wrote — its summary (read by
+/// `summary`, giving the recorded bytes and hash of the file, and the hash of the canonical
+/// CSV, the same for a CSV) matches the file, or an interrupted finish left the finished
+/// partial file whose manifest (read by `manifest`, giving whether it is finished and its
+/// hash) has the summary's CSV hash.
 pub fn check_out(
     out: &Path,
-    summary: &dyn Fn(&Path) -> Result<(u64, String)>,
+    summary: &dyn Fn(&Path) -> Result<(u64, String, String)>,
     manifest: &dyn Fn(&Path) -> Option<(bool, String)>,
 ) -> Result<()> {
     let refuse =
@@ -408,7 +440,7 @@ pub fn check_out(
     if out.file_name().is_none() || text.ends_with('/') || text.ends_with(std::path::MAIN_SEPARATOR)
     {
         return Err(refuse(
-            "it names a folder; name a CSV file, e.g. sweep.csv".into(),
+            "it names a folder; name a CSV or Parquet file, e.g. sweep.csv".into(),
         ));
     }
     let meta = match std::fs::metadata(out) {
@@ -423,7 +455,7 @@ pub fn check_out(
         )));
     }
     let sp = summary_path(out);
-    let (bytes, hash) = match summary(&sp) {
+    let (bytes, hash, csv_hash) = match summary(&sp) {
         Ok(s) => s,
         Err(e) => {
             let why = if sp.exists() {
@@ -446,7 +478,7 @@ pub fn check_out(
     // summary describes the finished partial file, which the resume will rename.
     if partial_path(out).exists()
         && let Some((true, h)) = manifest(&manifest_path(out))
-        && h == hash
+        && h == csv_hash
     {
         return Ok(());
     }

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Makes (or refreshes) the Python test environment python/.venv (git-ignored): the package's
+# dependencies, pytest, pandas and matplotlib from PyPI, then the raps package itself, as
+# `pip install ./python` installs it (maturin builds the Rust extension into the workspace's
+# target folder). Run it again after
+# changing the library or python/; `cargo test --release` then runs python/tests through
+# tests/it/python.rs.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PYTHON:-python3}
+if [ ! -x python/.venv/bin/python ]; then
+    "$PY" -m venv python/.venv
+fi
+python/.venv/bin/pip install --quiet --upgrade pip
+# The package's dependencies, its build backend and the test and example tools.
+python/.venv/bin/pip install --quiet "maturin>=1.9,<2" "pyarrow>=14" "polars>=1.0" "numpy>=1.22" \
+    pytest pandas matplotlib
+# The package (rebuilt every time: the extension follows the library's source).
+python/.venv/bin/pip install --quiet --force-reinstall --no-deps --no-build-isolation ./python
+python/.venv/bin/python -c "import raps; print('raps', raps.__file__)"
