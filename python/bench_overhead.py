@@ -2,10 +2,11 @@
 record batches) against `raps sweep --out FILE.csv` (rows into a CSV file) on the same grid,
 the same backend and the same threads.
 
-    python python/bench_overhead.py [--designs 100000] [--cycle nycc] [--repeat 3]
+    python python/bench_overhead.py [--cycle nycc] [--soc-step 0.005] [--banks-max 6] [--repeat 3]
 
-The grid is every bank on SOC steps chosen so that it holds at least `--designs` designs; the
-best of `--repeat` runs of each is reported, with the overhead (Python time / CLI time − 1).
+The default grid is every bank on 0.005 SOC steps up to 6 banks: 127,620 designs on nycc (a
+short cycle, so the per-row costs weigh most). The best of `--repeat` runs of each is
+reported, with the overhead (Python time / CLI time − 1).
 The binary is $RAPS_BIN, else $CARGO_TARGET_DIR/release/raps, else target/release/raps.
 """
 
@@ -30,23 +31,13 @@ def binary() -> Path:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--designs", type=int, default=100_000)
     ap.add_argument("--cycle", default="nycc")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--backend", default="cpu")
+    ap.add_argument("--soc-step", type=float, default=0.005)
+    ap.add_argument("--banks-max", type=int, default=6)
     a = ap.parse_args()
-    # The coarsest step (of a few) whose grid of banks_max 6 holds enough designs.
-    step, banks_max = None, 6
-    for s in (0.02, 0.015, 0.01, 0.0075, 0.005):
-        n = raps.sweep(a.cycle, soc_step=0.5, backend="cpu").height  # warm-up, tiny
-        df = raps.sweep(a.cycle, soc_step=s, banks_max=banks_max, backend=a.backend, shard="0/100000")
-        total = int(df["index"].max() or 0) if df.height else 0
-        del n
-        # shard 0 of 100000 holds designs 0..T/100000: estimate T from its size.
-        est = (df.height * 100_000)
-        if est >= a.designs or s == 0.005:
-            step = s
-            break
+    step, banks_max = a.soc_step, a.banks_max
     flags = ["--cycle", a.cycle, "--soc-step", str(step), "--banks-max", str(banks_max), "--backend", a.backend]
     env = dict(os.environ, NODEVICE_SELECT="1")
     env.pop("RUST_BACKTRACE", None)

@@ -66,7 +66,10 @@ pub fn fleet_run<'py>(
     ];
     let mut out = BTreeMap::new();
     for (name, text) in tables {
-        out.insert(name.to_string(), csv_to_batch(text.as_bytes())?.to_pyarrow(py)?);
+        out.insert(
+            name.to_string(),
+            csv_to_batch(text.as_bytes())?.to_pyarrow(py)?,
+        );
     }
     Ok(out)
 }
@@ -75,7 +78,10 @@ pub fn fleet_run<'py>(
 /// stretches cut, as the model simulates it) and the per-day statistics as a pyarrow
 /// RecordBatch.
 #[pyfunction]
-pub fn fleet_ingest<'py>(py: Python<'py>, log_path: &str) -> PyResult<(Vec<Cycle>, Bound<'py, PyAny>)> {
+pub fn fleet_ingest<'py>(
+    py: Python<'py>,
+    log_path: &str,
+) -> PyResult<(Vec<Cycle>, Bound<'py, PyAny>)> {
     let l = py
         .detach(|| log::load(Path::new(log_path), &LogOptions::default()))
         .map_err(input_err)?;

@@ -19,7 +19,12 @@ use raps::sim::{self, Case};
 mod fleet;
 mod sweep;
 
-pyo3::create_exception!(_raps, RapsError, PyRuntimeError, "A raps failure (base class).");
+pyo3::create_exception!(
+    _raps,
+    RapsError,
+    PyRuntimeError,
+    "A raps failure (base class)."
+);
 pyo3::create_exception!(
     _raps,
     InputErr,
@@ -92,7 +97,11 @@ impl Vehicle {
     /// A vehicle from a TOML (or JSON) file; `banks` and `economics` files optionally.
     #[staticmethod]
     #[pyo3(signature = (path, banks=None, economics=None))]
-    fn from_toml(path: &str, banks: Option<String>, economics: Option<String>) -> PyResult<Vehicle> {
+    fn from_toml(
+        path: &str,
+        banks: Option<String>,
+        economics: Option<String>,
+    ) -> PyResult<Vehicle> {
         Vehicle::new(ParamSources {
             vehicle: Some(path.to_string()),
             banks,
@@ -163,6 +172,9 @@ impl Cycle {
     /// A trace CSV, a TOML composite, or a telematics CSV/GPX log of one day.
     #[staticmethod]
     fn from_file(path: &str) -> PyResult<Cycle> {
+        if !std::path::Path::new(path).exists() {
+            return Err(FileErr::new_err(format!("{path}: file not found")));
+        }
         Ok(Cycle {
             cycle: cycle::load(path).map_err(input_err)?,
         })
@@ -248,7 +260,10 @@ fn presets() -> Vec<String> {
 /// Names of the shipped drive cycles.
 #[pyfunction]
 fn cycles() -> Vec<String> {
-    cycle::shipped_names().iter().map(|s| s.to_string()).collect()
+    cycle::shipped_names()
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
 }
 
 /// The case of `cycle` on `vehicle` (default: the GMC Savana 2500 with the reefer load).

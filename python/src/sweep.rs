@@ -37,11 +37,18 @@ impl Sink for BatchSink {
         evals: &[Vec<Evaluation>],
     ) -> Result<(), SweepError> {
         if self.stop.load(Ordering::Relaxed) {
-            return Err(SweepError::Refused("stopped by the progress callback".into()));
+            return Err(SweepError::Refused(
+                "stopped by the progress callback".into(),
+            ));
         }
         for (j, d) in designs.iter().enumerate() {
             for (c, ev) in evals.iter().enumerate() {
-                let fields = row(first + j as u64, &self.cycles[c], &self.banks[d.bank], &ev[j]);
+                let fields = row(
+                    first + j as u64,
+                    &self.cycles[c],
+                    &self.banks[d.bank],
+                    &ev[j],
+                );
                 self.columns
                     .push_text(&::csv::StringRecord::from(&fields[..]))
                     .map_err(SweepError::Refused)?;
@@ -104,7 +111,9 @@ pub fn sweep<'py>(
     shard: Option<&str>,
 ) -> PyResult<Vec<Bound<'py, PyAny>>> {
     if cycles.is_empty() {
-        return Err(crate::InputErr::new_err("cycles: expected at least one cycle"));
+        return Err(crate::InputErr::new_err(
+            "cycles: expected at least one cycle",
+        ));
     }
     if chunk == 0 {
         return Err(crate::InputErr::new_err(
@@ -184,9 +193,10 @@ pub fn csv_to_batch(text: &[u8]) -> PyResult<RecordBatch> {
     let header: Vec<String> = r.headers().map_err(bad)?.iter().map(String::from).collect();
     let records: Vec<::csv::StringRecord> = r.records().collect::<Result<_, _>>().map_err(bad)?;
     let numeric = |i: usize| {
-        records
-            .iter()
-            .all(|rec| rec.get(i).is_some_and(|f| f.is_empty() || f.parse::<f64>().is_ok()))
+        records.iter().all(|rec| {
+            rec.get(i)
+                .is_some_and(|f| f.is_empty() || f.parse::<f64>().is_ok())
+        })
     };
     let mut arrays: Vec<arrow::array::ArrayRef> = Vec::new();
     let mut fields = Vec::new();
@@ -197,12 +207,19 @@ pub fn csv_to_batch(text: &[u8]) -> PyResult<RecordBatch> {
                 .map(|rec| rec.get(i).and_then(|f| f.parse::<f64>().ok()))
                 .collect();
             arrays.push(std::sync::Arc::new(a));
-            fields.push(arrow::datatypes::Field::new(name, arrow::datatypes::DataType::Float64, true));
+            fields.push(arrow::datatypes::Field::new(
+                name,
+                arrow::datatypes::DataType::Float64,
+                true,
+            ));
         } else {
-            let a: arrow::array::StringArray =
-                records.iter().map(|rec| rec.get(i)).collect();
+            let a: arrow::array::StringArray = records.iter().map(|rec| rec.get(i)).collect();
             arrays.push(std::sync::Arc::new(a));
-            fields.push(arrow::datatypes::Field::new(name, arrow::datatypes::DataType::Utf8, true));
+            fields.push(arrow::datatypes::Field::new(
+                name,
+                arrow::datatypes::DataType::Utf8,
+                true,
+            ));
         }
     }
     RecordBatch::try_new(

@@ -129,7 +129,7 @@ def test_trace_equals_the_cli_trace(tmp_path, cli):
     want = pl.read_csv(out, infer_schema_length=0)
     got = raps.simulate("nycc", design=DESIGN, trace=True).trace
     assert got.columns == want.columns and got.height == want.height
-    for name in ("t_s", "speed_kmh", "fuel_lph"):
+    for name in ("t_start_s", "speed_kmh", "fuel_lph", "engine_rpm"):
         if name in want.columns:
             assert got[name].to_list() == [float(x) for x in want[name].to_list()]
 
@@ -243,8 +243,6 @@ def test_fleet_run_tables_equal_the_report_csvs(tmp_path, cli):
     r = raps.fleet.run(str(m), soc_step=0.1, backend="cpu")
     for name in ("vehicles", "plan", "standard", "totals"):
         f = out / f"{name}.csv"
-        if not f.exists():
-            continue
         header, rows = read_csv_rows(f)
         got = r.table(name)
         assert got.columns == header, name
@@ -257,15 +255,35 @@ def test_fleet_run_tables_equal_the_report_csvs(tmp_path, cli):
     assert r.plan.height >= 1
 
 
-def test_fleet_ingest_reads_logged_days(tmp_path):
-    log = tmp_path / "log.csv"
-    lines = ["timestamp,speed_kmh,engine_rpm"]
-    for s in range(0, 1800):
-        v = 0.0 if s % 300 < 60 else 30.0
-        lines.append(f"2024-05-06T08:{s // 60:02d}:{s % 60:02d},{v},{800 if v == 0 else 1600}")
-    log.write_text("\n".join(lines) + "\n")
+def test_fleet_ingest_equals_fleet_ingest(tmp_path, cli):
+    log = ROOT / "fleets" / "example" / "van01_telematics.csv"
+    out = tmp_path / "days"
+    cli("fleet", "ingest", log, "--out", out)
     got = raps.fleet.ingest(str(log))
-    assert len(got.days) == 1 and got.stats.height == 1
-    assert isinstance(got.days[0], raps.Cycle)
+    header, rows = read_csv_rows(out / "stats.csv")
+    stats = got.stats
+    assert stats.columns == header and stats.height == len(rows) == len(got.days)
+    for d in got.days:
+        assert isinstance(d, raps.Cycle)
+        _, trace = read_csv_rows(out / f"{d.name}.csv")
+        assert [bits(x) for x in d.speed_mps] == [bits(float(r[1])) for r in trace]
     r = raps.simulate(got.days[0], design=DESIGN)
     assert r.conventional["fuel_l_per_day"] > 0
+
+
+def test_sweep_reproduces_the_case_study_grid_optima():
+    """The committed case study's grid optimum per bank (reports/case-study/optima.csv),
+    to the cent, from raps.sweep on industry_partner."""
+    header, rows = read_csv_rows(ROOT / "reports" / "case-study" / "optima.csv")
+    want = {r[header.index("bank")]: r for r in rows
+            if r[header.index("cycle")] == "industry_partner" and r[header.index("method")] == "grid"}
+    df = raps.sweep("industry_partner", backend="cpu")
+    best = (df.filter(pl.col("feasible")).sort(["objective_usd", "index"])
+            .group_by("bank", maintain_order=True).first())
+    assert set(best["bank"].to_list()) == set(want)
+    for b in best.iter_rows(named=True):
+        w = want[b["bank"]]
+        assert b["banks"] == int(w[header.index("banks")])
+        assert f"{b['soc_low']:.4f}" == w[header.index("soc_low")]
+        assert f"{b['soc_high']:.4f}" == w[header.index("soc_high")]
+        assert f"{b['objective_usd']:.2f}" == w[header.index("objective_usd")]

@@ -22,13 +22,13 @@ use super::sweep_record::{
     COLUMNS, Check, FORMAT, FleetManifest, FleetSummary, KINDS, MANIFEST_KIND, SUMMARY_KIND,
     SweepVehicle, TABLE, layout_of, row,
 };
-use crate::sweep::verified::parquet::{FileRecord, Kind};
 use super::{Fleet, FleetError};
 use crate::design::Design;
 use crate::eval::Evaluator;
 use crate::fsio::FsError;
 use crate::progress::Progress;
 use crate::sweep::csv::writer;
+use crate::sweep::verified::parquet::{FileRecord, Kind};
 use crate::sweep::verified::{
     self, Differs, OpenSpec, Opened, Part, Partial, RowProblem, Rows, ShardSummary,
 };

@@ -12,7 +12,8 @@ use serde_json::{Value, json};
 /// The whole document for `case`, and `design` when one is given.
 pub fn document(case: &Case, design: Option<&Design>) -> Value {
     let eval = design.map(|d| super::evaluate(case, d));
-    let ledger = design.map(|d| super::raps::simulate_with_ledger(case, &case.design_model(d), &mut ()).1);
+    let ledger =
+        design.map(|d| super::raps::simulate_with_ledger(case, &case.design_model(d), &mut ()).1);
     let econ = &case.params.economics;
     json!({
         "cycle": {

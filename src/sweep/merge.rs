@@ -11,10 +11,10 @@
 //! file checks are [`super::verified`]'s, which the fleet sweep shares.
 
 use super::csv::{COLUMNS, KINDS, TABLE, parse_row};
-use super::verified::parquet::{FileRecord, Kind};
 use super::leaders::Leaders;
 use super::record::{FORMAT, SUMMARY_KIND, Summary};
 use super::run::Result;
+use super::verified::parquet::{FileRecord, Kind};
 use super::verified::{Differs, Part, RowProblem, Rows, ShardSummary, merge_shards};
 use std::path::Path;
 

@@ -9,13 +9,13 @@ use arrow_array::cast::AsArray;
 use arrow_array::types::{Float64Type, UInt64Type};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use raps::params::Params;
+use raps::sim::Case;
 use raps::sweep::csv::TABLE;
 use raps::sweep::merge::merge;
 use raps::sweep::run::Summary;
 use raps::sweep::verified::parquet::decode_file;
 use raps::sweep::verified::summary_path;
-use raps::sweep::{GridRequest, Grid, Shard};
-use raps::sim::Case;
+use raps::sweep::{Grid, GridRequest, Shard};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -81,7 +81,11 @@ fn parquet_sweep_equals_its_csv_twin() {
         batches.iter().map(|b| b.num_rows()).sum::<usize>(),
         rows.len()
     );
-    let payback = TABLE.columns.iter().position(|c| *c == "payback_years").unwrap();
+    let payback = TABLE
+        .columns
+        .iter()
+        .position(|c| *c == "payback_years")
+        .unwrap();
     let mut k = 0;
     let mut infinite = 0;
     for b in &batches {
@@ -110,7 +114,10 @@ fn sharded_resumed_parquet_merges_to_the_single_run() {
             // The middle shard stops after one chunk and resumes.
             if k == 1 {
                 assert!(sweep_to(&p, &g, &cs, Shard { k, n: 3 }, &cfg(20, Some(1))).is_none());
-                assert!(!p.exists(), "an unfinished Parquet sweep is only its partial CSV");
+                assert!(
+                    !p.exists(),
+                    "an unfinished Parquet sweep is only its partial CSV"
+                );
             }
             sweep_to(&p, &g, &cs, Shard { k, n: 3 }, &cfg(20, None)).unwrap();
             p
@@ -119,7 +126,10 @@ fn sharded_resumed_parquet_merges_to_the_single_run() {
     let refs: Vec<&Path> = shards.iter().map(|p| p.as_path()).collect();
     let merged = dir.path().join("merged.parquet");
     let m = merge(&refs, &merged).unwrap().summary;
-    assert_eq!(std::fs::read(&merged).unwrap(), std::fs::read(&single).unwrap());
+    assert_eq!(
+        std::fs::read(&merged).unwrap(),
+        std::fs::read(&single).unwrap()
+    );
     let one = load(&single);
     assert_eq!((m.rows, m.bytes, &m.hash), (one.rows, one.bytes, &one.hash));
     assert_eq!(m.parquet, one.parquet);
@@ -129,10 +139,16 @@ fn sharded_resumed_parquet_merges_to_the_single_run() {
     sweep_to(&twin, &g, &cs, Shard::WHOLE, &cfg(50, None)).unwrap();
     let as_csv = dir.path().join("merged.csv");
     merge(&refs, &as_csv).unwrap();
-    assert_eq!(std::fs::read(&as_csv).unwrap(), std::fs::read(&twin).unwrap());
+    assert_eq!(
+        std::fs::read(&as_csv).unwrap(),
+        std::fs::read(&twin).unwrap()
+    );
     // A merge over its own earlier output is allowed (raps wrote it) and gives the same.
     merge(&refs, &merged).unwrap();
-    assert_eq!(std::fs::read(&merged).unwrap(), std::fs::read(&single).unwrap());
+    assert_eq!(
+        std::fs::read(&merged).unwrap(),
+        std::fs::read(&single).unwrap()
+    );
 }
 
 #[test]
@@ -160,11 +176,8 @@ fn damaged_parquet_shards_and_foreign_files_are_refused() {
     // A Parquet file raps did not write is never replaced.
     let foreign = dir.path().join("theirs.parquet");
     std::fs::write(&foreign, b"PAR1 someone else's data").unwrap();
-    let opened = raps::sweep::run::CsvSink::open(
-        &foreign,
-        crate::sweep::spec(&g, &cs, Shard::WHOLE),
-        false,
-    );
+    let opened =
+        raps::sweep::run::CsvSink::open(&foreign, crate::sweep::spec(&g, &cs, Shard::WHOLE), false);
     let err = opened.err().expect("refused").to_string();
     assert!(err.contains("refusing to write"), "{err}");
     assert_eq!(
@@ -192,7 +205,14 @@ fn the_command_line_writes_parquet_for_sweep_and_fleet_sweep() {
     };
     let at = |n: &str| dir.path().join(n).display().to_string();
     let grid = [
-        "--cycle", "nycc", "--soc-step", "0.1", "--bank", "EV12_8DA_A", "--backend", "cpu",
+        "--cycle",
+        "nycc",
+        "--soc-step",
+        "0.1",
+        "--bank",
+        "EV12_8DA_A",
+        "--backend",
+        "cpu",
     ];
     for out in ["s.csv", "s.parquet"] {
         let mut a = vec!["sweep"];
@@ -211,7 +231,17 @@ fn the_command_line_writes_parquet_for_sweep_and_fleet_sweep() {
     for out in ["f.csv", "f.parquet"] {
         let o = at(out);
         run(&[
-            "fleet", "sweep", &m, "--out", &o, "--soc-step", "0.1", "--bank", "EV12_8DA_A", "--backend", "cpu",
+            "fleet",
+            "sweep",
+            &m,
+            "--out",
+            &o,
+            "--soc-step",
+            "0.1",
+            "--bank",
+            "EV12_8DA_A",
+            "--backend",
+            "cpu",
         ]);
     }
     let fp = Path::new(&at("f.parquet")).to_path_buf();

@@ -28,7 +28,14 @@ fn python_package_tests_pass() {
         return;
     }
     let out = Command::new(&py)
-        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider", "python/tests"])
+        .args([
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "python/tests",
+        ])
         .current_dir(root())
         .env("RAPS_BIN", env!("CARGO_BIN_EXE_raps"))
         .env("NODEVICE_SELECT", "1")

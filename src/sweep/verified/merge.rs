@@ -97,7 +97,9 @@ impl<S, R> Joined<S, R> {
                 let encoded = encode_file(&self.tmp, &pq, table);
                 let _ = std::fs::remove_file(&self.tmp);
                 match encoded {
-                    Ok(rec) => install(&pq, &self.out, &summary(Some(rec.clone()))).map(|()| Some(rec)),
+                    Ok(rec) => {
+                        install(&pq, &self.out, &summary(Some(rec.clone()))).map(|()| Some(rec))
+                    }
                     Err(e) => {
                         let _ = std::fs::remove_file(&pq);
                         Err(e)

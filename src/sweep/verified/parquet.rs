@@ -15,7 +15,9 @@
 use super::files::hex;
 use crate::fsio::FsError;
 use crate::sweep::SweepError;
-use arrow_array::builder::{BooleanBuilder, Float64Builder, StringBuilder, UInt32Builder, UInt64Builder};
+use arrow_array::builder::{
+    BooleanBuilder, Float64Builder, StringBuilder, UInt32Builder, UInt64Builder,
+};
 use arrow_array::{Array, ArrayRef, RecordBatch};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 use parquet::arrow::ArrowWriter;
@@ -235,11 +237,15 @@ pub fn encode_file(csv: &Path, dest: &Path, table: Table<'_>) -> Result<FileReco
     }
     let out = std::fs::File::create(dest).map_err(|e| FsError::new("creating", dest, e))?;
     let pq = |e: parquet::errors::ParquetError| {
-        SweepError::from(FsError::new("writing Parquet to", dest, std::io::Error::other(e)))
+        SweepError::from(FsError::new(
+            "writing Parquet to",
+            dest,
+            std::io::Error::other(e),
+        ))
     };
     let mut cols = Columns::new(columns, kinds);
-    let mut w = ArrowWriter::try_new(out, cols.schema.clone(), Some(writer_properties()))
-        .map_err(pq)?;
+    let mut w =
+        ArrowWriter::try_new(out, cols.schema.clone(), Some(writer_properties())).map_err(pq)?;
     let mut rec = ::csv::StringRecord::new();
     loop {
         let more = r
@@ -258,7 +264,8 @@ pub fn encode_file(csv: &Path, dest: &Path, table: Table<'_>) -> Result<FileReco
         }
     }
     let file = w.into_inner().map_err(pq)?;
-    file.sync_all().map_err(|e| FsError::new("syncing", dest, e))?;
+    file.sync_all()
+        .map_err(|e| FsError::new("syncing", dest, e))?;
     let (h, bytes) = super::hash_file(dest, None)?;
     Ok(FileRecord {
         format: "parquet".into(),
@@ -302,7 +309,10 @@ pub fn decode_file(path: &Path, record: &FileRecord, table: Table<'_>) -> Result
 }
 
 /// Writes the rows of `batch` as the CSV writes them.
-fn write_csv_rows<W: std::io::Write>(batch: &RecordBatch, w: &mut ::csv::Writer<W>) -> ::csv::Result<()> {
+fn write_csv_rows<W: std::io::Write>(
+    batch: &RecordBatch,
+    w: &mut ::csv::Writer<W>,
+) -> ::csv::Result<()> {
     use arrow_array::cast::AsArray;
     use arrow_array::types::{Float64Type, UInt32Type, UInt64Type};
     let cols = batch.columns();
