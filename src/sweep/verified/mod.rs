@@ -424,6 +424,10 @@ fn check_tail<M: Tracked>(
     Ok(())
 }
 
+/// What a summary says identifies its file: the file's bytes and blake3 hash (hex), and the
+/// hash of the canonical CSV (the same as the file's for a CSV).
+pub type FileIdentity = (u64, String, String);
+
 /// Checks that `out` may be written: absent, or a file raps wrote — its summary (read by
 /// `summary`, giving the recorded bytes and hash of the file, and the hash of the canonical
 /// CSV, the same for a CSV) matches the file, or an interrupted finish left the finished
@@ -431,7 +435,7 @@ fn check_tail<M: Tracked>(
 /// hash) has the summary's CSV hash.
 pub fn check_out(
     out: &Path,
-    summary: &dyn Fn(&Path) -> Result<(u64, String, String)>,
+    summary: &dyn Fn(&Path) -> Result<FileIdentity>,
     manifest: &dyn Fn(&Path) -> Option<(bool, String)>,
 ) -> Result<()> {
     let refuse =
