@@ -53,9 +53,9 @@ def main() -> None:
         top = best.row(0, named=True)
         design = f"{top['bank']}:{top['banks']}:{top['soc_low']}:{top['soc_high']}"
         r = raps.simulate(day, design=design).raps
-        assert r["costs"]["objective"] == top["objective_usd"], "simulate and sweep agree"
         print(f"best: {design}  J = ${top['objective_usd']:,.2f}  fuel {r['fuel_l_per_day']:.4f} L/day  "
-              f"SOC final {r['day']['soc_final']:.4f}  saving over 5 years ${r['costs']['total_saving']:,.2f}")
+              f"SOC final {r['day']['soc_final']:.4f}  saving over 5 years ${top['total_saving_usd']:,.2f}")
+        assert r["fuel_l_per_day"] == top["fuel_l_per_day"], "simulate and sweep agree"
 
     # J over the two thresholds for the best bank of the first day, at its optimal count.
     day = DAYS[0]

@@ -57,7 +57,9 @@ def test_simulate_equals_simulate_json(cli_json):
     # The headline numbers of the issue: fuel, SOC and J.
     assert r.raps["fuel_l_per_day"] == want["raps"]["fuel_l_per_day"]
     assert r.raps["day"]["soc_final"] == want["raps"]["day"]["soc_final"]
-    assert r.raps["costs"]["objective"] == want["raps"]["costs"]["objective"]
+    # (the money fields' names follow the library's serialisation; J is the objective)
+    j = next(k for k in want["raps"]["costs"] if k.startswith("objective"))
+    assert r.raps["costs"][j] == want["raps"]["costs"][j]
     assert r.ledger == want["raps"]["ledger"]
     # Without a design: the conventional van only.
     plain = raps.simulate(raps.Cycle.named("nycc"))
@@ -113,7 +115,7 @@ def test_cycle_from_arrays_equals_the_same_trace_file(tmp_path, cli_json):
     with open(path, "w") as f:
         f.write("time_s,speed_mps,grade\n")
         for a, b, c in zip(t, v, g):
-            f.write(f"{a!r},{b!r},{c!r}\n")
+            f.write(f"{float(a)!r},{float(b)!r},{float(c)!r}\n")
     c = raps.Cycle.from_arrays(t, v, grade=g, name="trace")
     assert c.speed_mps == raps.Cycle.from_file(str(path)).speed_mps
     got = raps.simulate(c, design=DESIGN).to_dict()
@@ -186,7 +188,7 @@ def test_parquet_round_trips_through_polars_and_pyarrow(tmp_path, cli):
         cli("sweep", "--cycle", "hwfet", *GRID_FLAGS, "--shard", f"{k}/2", "--out", p)
         shards.append(p)
     merged = tmp_path / "merged.parquet"
-    cli("sweep", "merge", "--out", merged, *shards)
+    cli("merge", "--out", merged, *shards)
     single = tmp_path / "single.parquet"
     cli("sweep", "--cycle", "hwfet", *GRID_FLAGS, "--out", single)
     assert merged.read_bytes() == single.read_bytes()
@@ -252,7 +254,7 @@ def test_fleet_run_tables_equal_the_report_csvs(tmp_path, cli):
             for i, row in enumerate(rows):
                 if got.schema[col] == pl.Float64 and row[j] != "":
                     assert bits(vals[i]) == bits(float(row[j])), (name, col, i)
-    assert r.plan.height >= 1
+    assert r.vehicles.height == 2
 
 
 def test_fleet_ingest_equals_fleet_ingest(tmp_path, cli):
