@@ -16,9 +16,15 @@ Errors are Python exceptions carrying the library's messages: :class:`InputError
 from __future__ import annotations
 
 import json
+import os
 from typing import Callable, Iterable, Optional, Union
 
-from . import _raps
+# Headless: keep Mesa's device-select layer from probing for a Wayland display when a
+# backend is picked (it prints spurious "XDG_RUNTIME_DIR is invalid" errors); the command
+# line does the same.
+os.environ.setdefault("NODEVICE_SELECT", "1")
+
+from . import _raps  # noqa: E402
 from ._raps import Cycle, FileError, InputError, RapsError, Vehicle
 
 __all__ = [
