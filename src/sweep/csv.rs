@@ -8,7 +8,6 @@
 //! is a design that never pays back).
 
 use super::leaders::Ranked;
-use super::verified::parquet::{Kind, Table};
 use crate::design::Design;
 use crate::sim::{Evaluation, flag};
 
@@ -41,25 +40,6 @@ pub const COLUMNS: &[&str] = &[
     "payback_years",
     "net_payback_years",
 ];
-
-/// Each column's kind in Parquet (`crate::sweep::verified::parquet`), in [`COLUMNS`] order.
-pub const KINDS: &[Kind] = &{
-    let mut k = [Kind::F64; 26];
-    k[0] = Kind::U64;
-    k[1] = Kind::Str;
-    k[2] = Kind::Str;
-    k[3] = Kind::U32;
-    k[6] = Kind::Bool;
-    k[7] = Kind::U32;
-    k[8] = Kind::Str;
-    k
-};
-
-/// The sweep's columns and kinds.
-pub const TABLE: Table<'static> = Table {
-    columns: COLUMNS,
-    kinds: KINDS,
-};
 
 /// The header line (without its newline).
 pub fn header() -> String {

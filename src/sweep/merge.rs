@@ -10,9 +10,10 @@
 //! (it is built in a temporary file, removed on any error) and its summary written. The
 //! file checks are [`super::verified`]'s, which the fleet sweep shares.
 
-use super::csv::{COLUMNS, KINDS, TABLE, parse_row};
+use super::csv::{COLUMNS, parse_row};
 use super::leaders::Leaders;
 use super::record::{FORMAT, SUMMARY_KIND, Summary};
+use super::record::{KINDS, TABLE};
 use super::run::Result;
 use super::verified::parquet::{FileRecord, Kind};
 use super::verified::{Differs, Part, RowProblem, Rows, ShardSummary, merge_shards};

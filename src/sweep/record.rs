@@ -13,7 +13,7 @@
 
 use super::leaders::Leaders;
 use super::verified::Part;
-use super::verified::parquet::FileRecord;
+use super::verified::parquet::{FileRecord, Kind, Table};
 use super::{Shard, SweepError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -105,6 +105,25 @@ impl Summary {
         }
     }
 }
+
+/// Each column's kind in Parquet (`crate::sweep::verified::parquet`), in [`super::csv::COLUMNS`] order.
+pub const KINDS: &[Kind] = &{
+    let mut k = [Kind::F64; 26];
+    k[0] = Kind::U64;
+    k[1] = Kind::Str;
+    k[2] = Kind::Str;
+    k[3] = Kind::U32;
+    k[6] = Kind::Bool;
+    k[7] = Kind::U32;
+    k[8] = Kind::Str;
+    k
+};
+
+/// The sweep's columns and kinds.
+pub const TABLE: Table<'static> = Table {
+    columns: super::csv::COLUMNS,
+    kinds: KINDS,
+};
 
 fn bad(path: &Path, problem: impl Into<String>) -> SweepError {
     SweepError::data(path, problem)

@@ -299,13 +299,15 @@ impl CsvSink {
             leaders: m.leaders.clone(),
             parquet: None,
         };
-        summary.parquet = self.csv.finish(&self.manifest, sweep_csv::TABLE, &|rec| {
-            Summary {
-                parquet: rec,
-                ..summary.clone()
-            }
-            .to_json()
-        })?;
+        summary.parquet = self
+            .csv
+            .finish(&self.manifest, super::record::TABLE, &|rec| {
+                Summary {
+                    parquet: rec,
+                    ..summary.clone()
+                }
+                .to_json()
+            })?;
         Ok(summary)
     }
 }
