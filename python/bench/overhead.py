@@ -2,7 +2,7 @@
 record batches) against `raps sweep --out FILE.csv` (rows into a CSV file) on the same grid,
 the same backend and the same threads.
 
-    python python/bench_overhead.py [--cycle nycc] [--soc-step 0.005] [--banks-max 6] [--repeat 3]
+    python python/bench/overhead.py [--cycle nycc] [--soc-step 0.005] [--banks-max 6] [--repeat 3]
 
 The default grid is every bank on 0.005 SOC steps up to 6 banks: 127,620 designs on nycc (a
 short cycle, so the per-row costs weigh most). The best of `--repeat` runs of each is
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import raps
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def binary() -> Path:
