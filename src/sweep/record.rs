@@ -13,6 +13,7 @@
 
 use super::leaders::Leaders;
 use super::verified::Part;
+use super::verified::parquet::{FileRecord, Kind, Table};
 use super::{Shard, SweepError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -92,7 +93,40 @@ pub struct Summary {
     pub backend: String,
     pub elapsed_s: f64,
     pub leaders: Vec<Leaders>,
+    /// The Parquet file when `OUT` is one (`rows`, `bytes` and `hash` are then those of
+    /// the canonical CSV it holds); absent for a CSV.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parquet: Option<FileRecord>,
 }
+
+impl Summary {
+    /// Bytes and hash of the file itself, and the hash of the canonical CSV.
+    pub fn file_identity(&self) -> (u64, String, String) {
+        match &self.parquet {
+            Some(p) => (p.bytes, p.hash.clone(), self.hash.clone()),
+            None => (self.bytes, self.hash.clone(), self.hash.clone()),
+        }
+    }
+}
+
+/// Each column's kind in Parquet (`crate::sweep::verified::parquet`), in [`super::csv::COLUMNS`] order.
+pub const KINDS: &[Kind] = &{
+    let mut k = [Kind::F64; 26];
+    k[0] = Kind::U64;
+    k[1] = Kind::Str;
+    k[2] = Kind::Str;
+    k[3] = Kind::U32;
+    k[6] = Kind::Bool;
+    k[7] = Kind::U32;
+    k[8] = Kind::Str;
+    k
+};
+
+/// The sweep's columns and kinds.
+pub const TABLE: Table<'static> = Table {
+    columns: super::csv::COLUMNS,
+    kinds: KINDS,
+};
 
 fn bad(path: &Path, problem: impl Into<String>) -> SweepError {
     SweepError::data(path, problem)
