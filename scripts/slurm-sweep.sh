@@ -11,8 +11,10 @@ out=${1:-out/slurm}
 raps=$(realpath "$(command -v "${RAPS:-raps}")")
 n=${SHARDS:-4}
 manifest=${MANIFEST:-fleets/example.toml}
-grid="--bank EV12_8DA_A --soc-step 0.05"
-fleet_grid="--bank EV12_8DA_A --soc-step 0.1"
+# The CPU backend (float64) everywhere: shards and single runs must be bit-identical, which a
+# GPU's float32 kernel on one side and the CPU on the other would not be.
+grid="--bank EV12_8DA_A --soc-step 0.05 --backend cpu"
+fleet_grid="--bank EV12_8DA_A --soc-step 0.1 --backend cpu"
 if [[ -e $out ]]; then
   [[ -f $out/.slurm-sweep ]] || { echo "slurm-sweep.sh: $out exists and is not this script's" >&2; exit 2; }
   rm -rf "$out"
