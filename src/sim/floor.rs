@@ -16,7 +16,7 @@
 //! Each step's term is computed with the same float64 operations as the step's own fuel for
 //! that choice and is ≤ it (the step adds non-negative torque and restart litres to the same
 //! expression), and rounded addition in step order is monotone, so the floor is ≤ the day's
-//! fuel of every design with this mass exactly, not merely up to rounding. `tests/it/bounds.rs`
+//! fuel of every design with this mass exactly, not merely up to rounding. `tests/it/fleet_search.rs`
 //! checks it against random designs.
 
 use super::Case;
