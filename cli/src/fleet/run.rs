@@ -225,7 +225,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         a.manifest.display(),
         study.source,
         study.seconds,
-        study.stats.pairs,
+        raps::report::format::number(study.stats.pairs as f64, 0),
     );
     raps::report::fleet::write(&study, &generated, &a.out)?;
     crate::say!("{generated}");
