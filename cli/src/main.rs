@@ -7,6 +7,7 @@
 mod bench;
 pub mod calibrate;
 pub mod fleet;
+mod format;
 mod info;
 pub mod progress;
 pub mod say;
@@ -88,7 +89,8 @@ pub struct ModelArgs {
     /// (kW)`, `service_w`; parked stretches cut as --cycle cuts them).
     #[arg(long, default_value = "reefer_1100w", value_name = "NAME|FILE|LOG")]
     pub service: String,
-    /// How a telematics CSV or GPX log given to --cycle, --service or validate is read: a TOML
+    /// How a telematics CSV or GPX log given to --cycle, --service or validate, or named in
+    /// calibrate's observation file (`cycle`, `days`, `log`), is read: a TOML
     /// file, or inline TOML (keys separated by `;`), with the keys of a fleet manifest's
     /// `[log]` table, e.g. `profile = "geotab"; time_zone = "America/New_York"; day_start_h = 3;
     /// columns = { speed = "Geschw" }; units = { speed = "km/h" }` (docs/fleet.md).
@@ -297,10 +299,25 @@ pub fn run() -> Result<()> {
         Command::Simulate(a) => simulate::run(&a),
         Command::Presets(a) => info::presets(&a),
         Command::Params(a) => info::params(&a),
-        Command::Sweep(a) => sweep::run(&a),
-        Command::Merge(a) => sweep::merge(&a),
+        Command::Sweep(mut a) => {
+            a.out = match (a.out.take(), a.format) {
+                (Some(o), f) => Some(format::resolve(&o, f)?),
+                (None, Some(_)) => {
+                    anyhow::bail!("--format names the encoding of --out: give --out too")
+                }
+                (None, None) => None,
+            };
+            sweep::run(&a)
+        }
+        Command::Merge(mut a) => {
+            a.out = format::resolve(&a.out, a.format)?;
+            sweep::merge(&a)
+        }
         Command::Bench(a) => bench::run(&a),
-        Command::Fleet(a) => fleet::run(&a),
+        Command::Fleet(mut a) => {
+            fleet::resolve_format(&mut a)?;
+            fleet::run(&a)
+        }
         Command::Calibrate(a) => calibrate::run(&a),
         Command::Validate(a) => validate::run(&a),
         Command::FitGenerator(a) => calibrate::fit_generator(&a),

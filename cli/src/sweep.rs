@@ -50,6 +50,10 @@ pub struct SweepArgs {
     /// FILE.partial, encoded at the finish).
     #[arg(long, value_name = "FILE.csv|FILE.parquet")]
     pub out: Option<PathBuf>,
+    /// How the finished file is encoded: settles --out's name (`--out a --format parquet`
+    /// writes a.parquet; a name ending in the other format's extension is refused).
+    #[arg(long, value_enum, value_name = "csv|parquet")]
+    pub format: Option<crate::format::FormatArg>,
     /// Evaluate only shard K of N (0 ≤ K < N) of the grid.
     #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
     pub shard: Option<String>,
@@ -85,6 +89,10 @@ pub struct MergeArgs {
     /// written beside it).
     #[arg(long, value_name = "FILE.csv|FILE.parquet")]
     pub out: PathBuf,
+    /// How the finished file is encoded: settles --out's name (`--out a --format parquet`
+    /// writes a.parquet; a name ending in the other format's extension is refused).
+    #[arg(long, value_enum, value_name = "csv|parquet")]
+    pub format: Option<crate::format::FormatArg>,
     /// Finished shards, CSV or Parquet (each with its `.summary.json`).
     #[arg(required = true, value_name = "SHARD")]
     pub shards: Vec<PathBuf>,

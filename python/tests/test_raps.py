@@ -189,8 +189,9 @@ def test_parquet_round_trips_through_polars_and_pyarrow(tmp_path, cli):
         shards.append(p)
     merged = tmp_path / "merged.parquet"
     cli("merge", "--out", merged, *shards)
+    # `--format parquet` settles a name without an extension.
     single = tmp_path / "single.parquet"
-    cli("sweep", "--cycle", "hwfet", *GRID_FLAGS, "--out", single)
+    cli("sweep", "--cycle", "hwfet", *GRID_FLAGS, "--out", tmp_path / "single", "--format", "parquet")
     assert merged.read_bytes() == single.read_bytes()
     summary = json.loads((tmp_path / "merged.parquet.summary.json").read_text())
     assert summary["parquet"]["bytes"] == merged.stat().st_size
@@ -202,6 +203,19 @@ def test_parquet_round_trips_through_polars_and_pyarrow(tmp_path, cli):
     table = pq.read_table(merged)
     assert table.equals(raps.sweep("hwfet", arrow=True, **GRID))
     assert table.num_rows == summary["rows"]
+    # pandas and DuckDB read the same file to the same values.
+    import duckdb
+    import pandas as pd
+
+    by_pandas = pd.read_parquet(merged)
+    assert by_pandas.equals(table.to_pandas())
+    by_duckdb = duckdb.read_parquet(str(merged)).arrow()
+    if hasattr(by_duckdb, "read_all"):  # newer DuckDB gives a record batch reader
+        by_duckdb = by_duckdb.read_all()
+    assert by_duckdb.num_rows == table.num_rows
+    assert by_duckdb.column_names == table.column_names
+    for name in ("index", "objective_money", "fuel_l_per_day", "feasible", "bank"):
+        assert by_duckdb.column(name).to_pylist() == table.column(name).to_pylist(), name
     # And back: a DataFrame written by polars reads back equal.
     again = tmp_path / "again.parquet"
     df.write_parquet(again)

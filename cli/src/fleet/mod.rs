@@ -110,6 +110,17 @@ pub struct IngestArgs {
     pub options: Option<PathBuf>,
 }
 
+/// Settles `fleet sweep`'s and `fleet merge`'s `--out` by their `--format` (see
+/// [`crate::format`]).
+pub fn resolve_format(a: &mut FleetArgs) -> Result<()> {
+    match &mut a.command {
+        FleetCommand::Sweep(s) => s.out = crate::format::resolve(&s.out, s.format)?,
+        FleetCommand::Merge(m) => m.out = crate::format::resolve(&m.out, m.format)?,
+        _ => {}
+    }
+    Ok(())
+}
+
 pub fn run(a: &FleetArgs) -> Result<()> {
     match &a.command {
         FleetCommand::Synth(s) => synth(s),

@@ -26,6 +26,10 @@ pub struct SweepArgs {
     /// (the same columns, encoded at the finish) when it ends in `.parquet`.
     #[arg(long, value_name = "FILE.csv|FILE.parquet")]
     pub out: PathBuf,
+    /// How the finished file is encoded: settles --out's name (`--out a --format parquet`
+    /// writes a.parquet; a name ending in the other format's extension is refused).
+    #[arg(long, value_enum, value_name = "csv|parquet")]
+    pub format: Option<crate::format::FormatArg>,
     /// Evaluate only shard K of N (0 ≤ K < N): a contiguous range of the (vehicle, day,
     /// generator, design) index.
     #[arg(long, value_name = "K/N")]
@@ -50,6 +54,10 @@ pub struct MergeArgs {
     /// Merged CSV (a new path or an earlier merge); Parquet when it ends in `.parquet`.
     #[arg(long, value_name = "FILE.csv|FILE.parquet")]
     pub out: PathBuf,
+    /// How the finished file is encoded: settles --out's name (`--out a --format parquet`
+    /// writes a.parquet; a name ending in the other format's extension is refused).
+    #[arg(long, value_enum, value_name = "csv|parquet")]
+    pub format: Option<crate::format::FormatArg>,
     /// Finished shards, CSV or Parquet (each with its .summary.json).
     #[arg(required = true)]
     pub shards: Vec<PathBuf>,
