@@ -49,6 +49,33 @@ pub fn number(x: f64, decimals: usize) -> String {
     signed_with(x, decimals, "", "")
 }
 
+/// A large count in words, three significant figures: `3.71 billion`, `812 million`; below a
+/// million, grouped in full (`45,000`). For prose, where `3.706e9` would not read.
+pub fn count(x: f64) -> String {
+    if !x.is_finite() {
+        return "—".into();
+    }
+    let a = x.abs();
+    let (scale, word) = if a >= 1e12 {
+        (1e12, "trillion")
+    } else if a >= 1e9 {
+        (1e9, "billion")
+    } else if a >= 1e6 {
+        (1e6, "million")
+    } else {
+        return number(x, 0);
+    };
+    let v = x / scale;
+    let decimals = if v.abs() >= 100.0 {
+        0
+    } else if v.abs() >= 10.0 {
+        1
+    } else {
+        2
+    };
+    format!("{} {word}", number(v, decimals))
+}
+
 /// [`number`] with a sign on positive values too: `+1,234`, `−5.0`, `0`.
 pub fn signed(x: f64, decimals: usize) -> String {
     signed_with(x, decimals, "+", "")
@@ -182,6 +209,15 @@ pub fn design_words(e: &Evaluation, bank: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn large_counts_read_in_words() {
+        assert_eq!(count(3.706e9), "3.71 billion");
+        assert_eq!(count(812_345_678.0), "812 million");
+        assert_eq!(count(12_345_678.0), "12.3 million");
+        assert_eq!(count(45_000.0), "45,000");
+        assert_eq!(count(f64::NAN), "—");
+    }
 
     #[test]
     fn amounts_carry_their_currency() {

@@ -14,7 +14,7 @@ pub mod verdict;
 
 use super::ReportError;
 use super::doc::{Block, html, markdown};
-use super::format::{amount, per_kwh, per_l};
+use super::format::{self, amount, per_kwh, per_l};
 use crate::econ::Money;
 use crate::fleet::analysis::FleetStudy;
 use crate::fsio::FsError;
@@ -175,12 +175,12 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
     b.push(Block::Heading(2, "Method".into()));
     b.push(Block::List(method(s)));
     b.push(Block::Paragraph(format!(
-        "Files: `report.md`, `report.html`, `figures/*.svg`, `params.json` (every setting and price), and the CSVs {} (columns and units in docs/fleet.md). Evaluated by {}: {} design-days ({:.3e} design-steps) in {} evaluator calls.",
+        "Files: `report.md`, `report.html`, `figures/*.svg`, `params.json` (every setting and price), and the CSVs {} (columns and units in docs/fleet.md). Evaluated by {}: {} design-days ({} design-steps) in {} evaluator calls.",
         CSVS.iter().map(|(n, _)| format!("`{n}`")).collect::<Vec<_>>().join(", "),
         s.source,
-        s.stats.pairs,
-        s.stats.design_steps as f64,
-        s.stats.calls
+        format::number(s.stats.pairs as f64, 0),
+        format::count(s.stats.design_steps as f64),
+        format::number(s.stats.calls as f64, 0)
     )));
     b.push(Block::Paragraph(format!(
         "**Search ({}).** {} (docs/model.md, \"Bounds for the certified fleet search\").",
