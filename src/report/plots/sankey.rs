@@ -301,7 +301,7 @@ fn draw_panel<DB: DrawingBackend>(
     scale: f64,
     value_label: &dyn Fn(f64) -> String,
 ) -> Result<(), PlotError> {
-    let (w, _) = area.dim_in_pixel();
+    let (w, area_h) = area.dim_in_pixel();
     let title_font = (FONT, DESC_PX + 1)
         .into_font()
         .color(&BLACK)
@@ -479,46 +479,85 @@ fn draw_panel<DB: DrawingBackend>(
         }
         let (xl, xr, yb) = (x as i32, (x + NODE_W) as i32, (y - 3.0) as i32);
         let yt = (y + h + 3.0) as i32;
-        let candidates = [
+        // Above the node (raise > 0: on a leader line), at either edge, or hanging under it
+        // (raise < 0: −1 right under it, further down on a leader line).
+        let mut candidates = vec![
             ([xl, yb - lh, xl + tw, yb], HPos::Left, 0),
             ([xr - tw, yb - lh, xr, yb], HPos::Right, 0),
-            ([xl, yb - 2 * lh, xl + tw, yb - lh], HPos::Left, lh),
-            ([xl, yb - 3 * lh, xl + tw, yb - 2 * lh], HPos::Left, 2 * lh),
-            ([xl, yb - 4 * lh, xl + tw, yb - 3 * lh], HPos::Left, 3 * lh),
-            // Below the node (raise < 0: the text hangs under it).
-            ([xl, yt, xl + tw, yt + lh], HPos::Left, -1),
         ];
-        // The first place clear of labels and bands; else the first clear of labels.
-        let free = |b: &[i32; 4]| !overlaps(b, &placed) && b[0] >= 0 && b[1] >= 0;
-        let (bx, anchor, raise) = candidates
-            .iter()
-            .find(|(b, _, _)| free(b) && !on_band(b))
+        for k in 1..=3 {
+            candidates.push((
+                [xl, yb - (k + 1) * lh, xl + tw, yb - k * lh],
+                HPos::Left,
+                k * lh,
+            ));
+        }
+        candidates.push(([xl, yt, xl + tw, yt + lh], HPos::Left, -1));
+        for k in 1..=3 {
+            candidates.push((
+                [xl, yt + k * lh, xl + tw, yt + (k + 1) * lh],
+                HPos::Left,
+                -1 - k * lh,
+            ));
+        }
+        for k in 1..=3 {
+            candidates.push((
+                [xr - tw, yb - (k + 1) * lh, xr, yb - k * lh],
+                HPos::Right,
+                k * lh,
+            ));
+        }
+        // The first place clear of labels and bands; else the first clear of labels, on a
+        // white ground so that the band under it does not cross the text.
+        let free = |b: &[i32; 4]| {
+            !overlaps(b, &placed)
+                && b[0] >= 0
+                && b[1] >= 0
+                && b[2] <= w as i32
+                && b[3] <= area_h as i32
+        };
+        let clear = candidates.iter().find(|(b, _, _)| free(b) && !on_band(b));
+        let (bx, anchor, raise) = *clear
             .or_else(|| candidates.iter().find(|(b, _, _)| free(b)))
             .unwrap_or(&candidates[0]);
-        placed.push(*bx);
-        if *raise < 0 {
+        placed.push(bx);
+        if clear.is_none() {
+            area.draw(&Rectangle::new(
+                [(bx[0] - 2, bx[1]), (bx[2] + 2, bx[3])],
+                WHITE.mix(0.85).filled(),
+            ))?;
+        }
+        let grey = RGBColor(90, 90, 90).stroke_width(1);
+        if raise < 0 {
+            let top = yt - 1 - raise;
+            if raise < -1 {
+                area.draw(&PathElement::new(
+                    vec![(xl + 2, (y + h) as i32), (xl + 2, top + lh / 2)],
+                    grey,
+                ))?;
+            }
             let font = (FONT, LABEL_PX)
                 .into_font()
                 .color(&BLACK)
                 .pos(Pos::new(HPos::Left, VPos::Top));
-            area.draw(&Text::new(text, (xl, yt), font))?;
+            let at_x = xl + if raise < -1 { 5 } else { 0 };
+            area.draw(&Text::new(text, (at_x, top), font))?;
             continue;
         }
-        if *raise > 0 {
+        let right = matches!(anchor, HPos::Right);
+        if raise > 0 {
+            let lx = if right { xr - 2 } else { xl + 2 };
             area.draw(&PathElement::new(
-                vec![(xl + 2, yb - raise + 1), (xl + 2, y as i32)],
-                RGBColor(90, 90, 90).stroke_width(1),
+                vec![(lx, yb - raise + 1), (lx, y as i32)],
+                grey,
             ))?;
         }
         let font = (FONT, LABEL_PX)
             .into_font()
             .color(&BLACK)
-            .pos(Pos::new(*anchor, VPos::Bottom));
-        let at_x = if matches!(anchor, HPos::Right) {
-            xr
-        } else {
-            xl + if *raise > 0 { 5 } else { 0 }
-        };
+            .pos(Pos::new(anchor, VPos::Bottom));
+        let inset = if raise > 0 { 5 } else { 0 };
+        let at_x = if right { xr - inset } else { xl + inset };
         area.draw(&Text::new(text, (at_x, yb - raise), font))?;
     }
     Ok(())
