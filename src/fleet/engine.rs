@@ -43,6 +43,14 @@ pub struct Outcome {
     pub replacement_cost_money: f64,
     /// NPV at `economics.discount_rate` (docs/model.md §11 (time value)), money.
     pub npv_money: f64,
+    /// The restarts' starter and battery wear over the horizon, money.
+    pub restart_wear_money: f64,
+    /// The payload the added mass takes away over the horizon, money.
+    pub payload_money: f64,
+    /// The battery cost the degradation factor α adds (eq. 6-1), money.
+    pub degradation_money: f64,
+    /// The RAPS van's carbon cost (tailpipe + grid) − the conventional van's, money.
+    pub net_carbon_money: f64,
 }
 
 impl Outcome {
@@ -60,6 +68,10 @@ impl Outcome {
             initial_cost_money: c.initial,
             replacement_cost_money: c.replacement,
             npv_money: c.npv,
+            restart_wear_money: c.restart_wear,
+            payload_money: c.payload,
+            degradation_money: c.degradation,
+            net_carbon_money: c.carbon - c.conventional_carbon,
         }
     }
 }

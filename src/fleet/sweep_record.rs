@@ -14,8 +14,9 @@ use crate::sweep::verified::{Family, ManifestHead, RowProblem, SummaryHead, Trac
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// Format version of fleet manifests and summaries (2: the shared head first, `parts` in it).
-pub const FORMAT: u32 = 2;
+/// Format version of fleet manifests and summaries (2: the shared head first, `parts` in it;
+/// 3: the restart wear, payload, degradation and net carbon columns).
+pub const FORMAT: u32 = 3;
 pub const MANIFEST_KIND: &str = "raps-fleet-sweep-manifest";
 pub const SUMMARY_KIND: &str = "raps-fleet-sweep-summary";
 /// The fleet sweep's record family.
@@ -48,11 +49,15 @@ pub const COLUMNS: &[&str] = &[
     "initial_cost_money",
     "replacement_cost_money",
     "npv_money",
+    "restart_wear_money",
+    "payload_money",
+    "degradation_money",
+    "net_carbon_money",
 ];
 
 /// Each column's kind in Parquet, in [`COLUMNS`] order.
 pub const KINDS: &[Kind] = &{
-    let mut k = [Kind::F64; 20];
+    let mut k = [Kind::F64; 24];
     k[0] = Kind::U64;
     k[1] = Kind::Str;
     k[2] = Kind::U64;
@@ -229,7 +234,7 @@ pub fn row(
     bank: &str,
     d: &Design,
     o: &Outcome,
-) -> [String; 20] {
+) -> [String; 24] {
     [
         index.to_string(),
         vehicle.to_string(),
@@ -251,6 +256,10 @@ pub fn row(
         number(o.initial_cost_money),
         number(o.replacement_cost_money),
         number(o.npv_money),
+        number(o.restart_wear_money),
+        number(o.payload_money),
+        number(o.degradation_money),
+        number(o.net_carbon_money),
     ]
 }
 
@@ -388,6 +397,10 @@ impl Check {
                 initial_cost_money: num(17)?,
                 replacement_cost_money: num(18)?,
                 npv_money: num(19)?,
+                restart_wear_money: num(20)?,
+                payload_money: num(21)?,
+                degradation_money: num(22)?,
+                net_carbon_money: num(23)?,
             },
         })
     }

@@ -282,3 +282,66 @@ fn simulate_json_shows_the_capital_breakdown() {
     let total = c["capital"]["total_money"].as_f64().unwrap();
     assert!((total - c["initial_money"].as_f64().unwrap()).abs() < 1e-9);
 }
+
+#[test]
+fn fleet_paybacks_and_break_evens_count_every_priced_term() {
+    use crate::fleet_analysis::{URBAN, grid, manifest, study};
+    use raps::fleet::Fleet;
+    use raps::fleet::analysis::AnalysisConfig;
+    // URBAN on economics with a carbon price, a payload value and restart wear: every term
+    // beside fuel, plug-in and capex that J counts.
+    let dir = tempfile::tempdir().unwrap();
+    let thesis = include_str!("../../src/presets/thesis_ontario_2016.toml");
+    let priced = thesis
+        .replace(
+            "restart_wear_per_restart = 0.0",
+            "restart_wear_per_restart = 0.05",
+        )
+        .replace("carbon_price_per_t = 0.0", "carbon_price_per_t = 120.0")
+        .replace(
+            "payload_value_per_kg_year = 0.0",
+            "payload_value_per_kg_year = 4.0",
+        );
+    assert_ne!(priced, thesis);
+    std::fs::write(dir.path().join("priced.toml"), priced).unwrap();
+    let text = URBAN.replace("[economics]\n", "[economics]\npreset = \"priced.toml\"\n");
+    let fleet = Fleet::load(&manifest(dir.path(), &text)).unwrap();
+    let base = &fleet.economics.base;
+    assert!(base.carbon_price_per_t > 0.0 && base.payload_value_per_kg_year > 0.0);
+    let econ = fleet.economics.for_fuel(raps::fleet::Fuel::Gasoline);
+    let cfg = AnalysisConfig {
+        grid: grid(),
+        ..AnalysisConfig::default()
+    };
+    let s = study(&fleet, &cfg);
+    let mut checked = 0;
+    for r in &s.vehicles {
+        for d in r.best.iter().chain(&r.options) {
+            // saving = conventional − J = net saving per year × years − investment, when the
+            // net saving and the investment carry every term J does.
+            let invested = d.capex_money + d.replacement_money;
+            let from_parts = d.net_saving_money_per_year * econ.years - invested;
+            assert!(
+                (from_parts - d.saving_money).abs() <= 1e-6 * d.saving_money.abs().max(1.0),
+                "{}: net saving {} × {} years − investment {invested} = {from_parts}, but J saves {}",
+                d.words(),
+                d.net_saving_money_per_year,
+                econ.years,
+                d.saving_money
+            );
+            // The saving is linear in the fuel price with slope ΔL·D, zero at the break-even.
+            if let Some(p) = d.break_even_money_per_l {
+                let conv = r.survey.conventional_fuel_l_per_day();
+                let slope = (conv - d.fuel_l_per_day) * econ.horizon_days();
+                let at_break_even = d.saving_money + (p - econ.fuel_price_per_l) * slope;
+                assert!(
+                    at_break_even.abs() <= 1e-6 * d.saving_money.abs().max(1.0),
+                    "{}: break-even {p}/L leaves a saving of {at_break_even}",
+                    d.words()
+                );
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 3, "only {checked} designs had a result to check");
+}

@@ -34,6 +34,10 @@ pub struct Sums {
     /// The design's initial cost (the same every day), $.
     pub initial_money: f64,
     pub npv_money: f64,
+    /// Restart wear, payload and net carbon: running costs beside fuel and plug-in, $.
+    pub extra_running_money: f64,
+    /// The battery cost α adds (eq. 6-1), $.
+    pub degradation_money: f64,
 }
 
 impl Sums {
@@ -47,6 +51,8 @@ impl Sums {
         self.replacement_money += o.replacement_cost_money;
         self.initial_money = o.initial_cost_money;
         self.npv_money += o.npv_money;
+        self.extra_running_money += o.restart_wear_money + o.payload_money + o.net_carbon_money;
+        self.degradation_money += o.degradation_money;
     }
 
     /// Whether the design is feasible on at least `share` of `days` days.
@@ -96,9 +102,11 @@ pub struct DesignSummary {
     pub fuel_l_per_day: f64,
     pub plug_in_kwh_per_day: f64,
     pub fuel_saved_l_per_year: f64,
-    /// Fuel saving − plug-in electricity, per year, $.
+    /// Fuel saving − plug-in electricity − the other running costs (restart wear, payload,
+    /// RAPS − conventional carbon), per year, $.
     pub net_saving_money_per_year: f64,
-    /// Investment / net saving per year, years (infinite when it never pays back).
+    /// Investment (capex, replacements, the degradation term) / net saving per year, years
+    /// (infinite when it never pays back).
     #[serde(serialize_with = "crate::sweep::nonfinite::serialize")]
     pub payback_years: f64,
     /// The fuel price at which `saving_money` is zero, $/L (none when it saves no fuel or is
@@ -121,7 +129,8 @@ impl DesignSummary {
 /// The fuel price at which a saving over the horizon is zero, $/L: the saving is linear in
 /// the fuel price `p`, `saving(p) = ΔL·p·D − total_added`, so `p* = total_added/(ΔL·D)`
 /// with `ΔL` the fuel saved (L/day), `D` the working days of the horizon and `total_added`
-/// the investment and plug-in electricity — the formula of
+/// the investment, plug-in electricity and the other running costs (none of which depends
+/// on the fuel price) — the formula of
 /// [`crate::study::break_even_fuel_price`], here on the means over a vehicle's days.
 pub fn break_even(total_added_money: f64, saved_l_per_day: f64, horizon_days: f64) -> Option<f64> {
     let saved_l = saved_l_per_day * horizon_days;
@@ -146,13 +155,19 @@ pub fn summarise(
     let fuel_l = sums.fuel_l / n;
     let plug = sums.plug_in_kwh / n;
     let replacement = sums.replacement_money / n;
+    // Restart wear, payload and net carbon over the horizon (0 unless priced), and α's
+    // battery cost, which econ::costs counts as paid at the start (its cash flows).
+    let extra = sums.extra_running_money / n;
+    let degradation = sums.degradation_money / n;
     let saved_l = conv_l - fuel_l;
-    let invested = sums.initial_money + replacement;
+    let invested = sums.initial_money + replacement + degradation;
     let net_per_year = saved_l * econ.days_per_year * econ.fuel_price_per_l
-        - plug * econ.electricity_price_per_kwh * econ.days_per_year;
+        - plug * econ.electricity_price_per_kwh * econ.days_per_year
+        - extra / econ.years;
     let feasible = sums.feasible(s.days, share);
     // As econ::costs: plug-in cost = kWh/day × price × days of the horizon.
-    let total_added = invested + plug * econ.electricity_price_per_kwh * econ.horizon_days();
+    let total_added =
+        invested + plug * econ.electricity_price_per_kwh * econ.horizon_days() + extra;
     DesignSummary {
         design,
         index,
