@@ -189,7 +189,15 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     );
     let src = sources(&a.model);
     let base = a.model.params()?;
-    let obs = ObservationSet::load(&a.observations, &a.model.service()?, &base.banks)?;
+    let obs = ObservationSet::load_with(
+        &a.observations,
+        &a.model.service()?,
+        &base.banks,
+        &a.model.log_options()?,
+    )?;
+    for n in &obs.notices {
+        crate::say::note(n);
+    }
     let fit: Vec<FitParam> = a
         .fit
         .iter()

@@ -190,7 +190,7 @@ impl Log {
             .map(str::trim)
             .find(|l| !l.is_empty() && !l.starts_with('#'))
             .is_some_and(|h| h.split(',').any(|c| c.trim().trim_matches('"') == "time_s"));
-        if !time_s && crate::cycle::is_log_file(path, &text) {
+        if !time_s && crate::cycle::is_log_file_with(path, &text, opts) {
             let (day, notes) = crate::cycle::log_day(path, opts)?;
             return Ok(Log::from_day(&day, notes));
         }

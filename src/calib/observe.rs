@@ -60,7 +60,7 @@
 //! model at the log's first SOC. Main types: [`ObservationSet`], [`Observation`], [`Quantity`].
 
 use super::log::{Channel, Log};
-use crate::cycle::{self, DriveCycle, ServiceLoad};
+use crate::cycle::{self, DriveCycle, LogOptions, ServiceLoad};
 use crate::design::Design;
 use crate::error::{InputError, read_text, toml_error};
 use crate::params::Catalogue;
@@ -457,6 +457,9 @@ pub struct ObservationSet {
     pub file: String,
     pub inputs: Vec<CaseInput>,
     pub observations: Vec<Observation>,
+    /// What reading the cycles and logs it names said (ignored columns, cut stretches),
+    /// each prefixed with the observation's file:line: for the command to show.
+    pub notices: Vec<String>,
 }
 
 /// Line of `key = …` inside the `i`-th `[[observation]]` block (or of the header).
@@ -488,10 +491,21 @@ impl ObservationSet {
         default_service: &ServiceLoad,
         banks: &Catalogue,
     ) -> Result<ObservationSet, InputError> {
+        Self::load_with(path, default_service, banks, &LogOptions::default())
+    }
+
+    /// [`Self::load`], reading the telematics logs its observations name (as `cycle`,
+    /// `days` or `log`) with `log_options` (the command's `--log-options`).
+    pub fn load_with(
+        path: &Path,
+        default_service: &ServiceLoad,
+        banks: &Catalogue,
+        log_options: &LogOptions,
+    ) -> Result<ObservationSet, InputError> {
         let text = read_text(path)?;
         let file = path.display().to_string();
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        Self::parse(&file, &text, &base, default_service, banks)
+        Self::parse_with(&file, &text, &base, default_service, banks, log_options)
     }
 
     /// Parses observation text; relative paths are resolved against `base`.
@@ -501,6 +515,25 @@ impl ObservationSet {
         base: &Path,
         default_service: &ServiceLoad,
         banks: &Catalogue,
+    ) -> Result<ObservationSet, InputError> {
+        Self::parse_with(
+            file,
+            text,
+            base,
+            default_service,
+            banks,
+            &LogOptions::default(),
+        )
+    }
+
+    /// [`Self::parse`] with the options telematics logs are read with.
+    pub fn parse_with(
+        file: &str,
+        text: &str,
+        base: &Path,
+        default_service: &ServiceLoad,
+        banks: &Catalogue,
+        log_options: &LogOptions,
     ) -> Result<ObservationSet, InputError> {
         let raw: File = toml::from_str(text).map_err(|e| toml_error(file, text, &e))?;
         if raw.observation.is_empty() {
@@ -513,6 +546,7 @@ impl ObservationSet {
             file: file.into(),
             inputs: Vec::new(),
             observations: Vec::new(),
+            notices: Vec::new(),
         };
         for (i, entry) in raw.observation.into_iter().enumerate() {
             let err = |key: &str, what: String| {
@@ -593,11 +627,26 @@ impl ObservationSet {
                 } else if let Some(c) = &r.cycle {
                     // A period's first day stands in for the input; its errors name `days`.
                     let key = if days.is_empty() { "cycle" } else { "days" };
-                    let cy = cycle::load(&resolve(c)).map_err(|e| err(key, e.to_string()))?;
+                    let cy = cycle::load_with(&resolve(c), log_options)
+                        .map_err(|e| err(key, e.to_string()))?;
+                    let at = line_of(text, i, Some(key));
+                    set.notices.extend(
+                        cy.notices
+                            .iter()
+                            .map(|n| format!("{file}:{at}: observation.{key} {c}: {n}")),
+                    );
                     (cy, format!("cycle {c}"))
                 } else {
                     let p = resolve(r.log.as_deref().unwrap_or_default());
-                    let l = Log::load(Path::new(&p)).map_err(|e| err("log", e.to_string()))?;
+                    let l = Log::load_with(Path::new(&p), log_options)
+                        .map_err(|e| err("log", e.to_string()))?;
+                    let at = line_of(text, i, Some("log"));
+                    let name = r.log.as_deref().unwrap_or_default();
+                    set.notices.extend(
+                        l.notices
+                            .iter()
+                            .map(|n| format!("{file}:{at}: observation.log {name}: {n}")),
+                    );
                     let c = l.cycle();
                     log = Some(l);
                     (c, format!("log {}", r.log.as_deref().unwrap_or_default()))
@@ -668,8 +717,14 @@ impl ObservationSet {
                     terms.clear();
                     let mut named = Vec::new();
                     for (c, count) in &days {
-                        let cy =
-                            cycle::load(&resolve(c)).map_err(|e| err("days", e.to_string()))?;
+                        let cy = cycle::load_with(&resolve(c), log_options)
+                            .map_err(|e| err("days", e.to_string()))?;
+                        let at = line_of(text, i, Some("days"));
+                        set.notices.extend(
+                            cy.notices
+                                .iter()
+                                .map(|n| format!("{file}:{at}: observation.days {c}: {n}")),
+                        );
                         let at = set.input_of(cy, &format!("cycle {c}"), &service, None, None);
                         terms.push((at, *count));
                         named.push(format!("{count} × {c}"));

@@ -150,8 +150,28 @@ pub fn load_with(name_or_path: &str, opts: &LogOptions) -> Result<DriveCycle, In
 
 /// Whether the file at `path` (with its `text`) is a telematics CSV or GPX log.
 pub fn is_log_file(path: &Path, text: &str) -> bool {
+    is_log_file_with(path, text, &LogOptions::default())
+}
+
+/// [`is_log_file`], where a CSV is also a log when `opts.columns` maps a role to one of its
+/// headers (`columns = { time = "Zeit" }` on a file without `time_s`): the user said how
+/// to read it as one.
+pub fn is_log_file_with(path: &Path, text: &str, opts: &LogOptions) -> bool {
     let ext = |e: &str| path.extension().is_some_and(|x| x.eq_ignore_ascii_case(e));
-    ext("gpx") || (!ext("toml") && is_log_csv(text))
+    if ext("gpx") {
+        return true;
+    }
+    if ext("toml") {
+        return false;
+    }
+    let names = header_names(text);
+    let trace_time = names.iter().any(|h| *h == "time_s" || *h == "cycSecs");
+    log::looks_like_log(&names)
+        || (!trace_time
+            && opts
+                .columns
+                .values()
+                .any(|c| names.iter().any(|h| h.eq_ignore_ascii_case(c.trim()))))
 }
 
 /// A log of exactly one day (a longer one is refused, naming its days and the `fleet ingest`
@@ -184,7 +204,7 @@ pub fn load_service(
     let path = Path::new(name_or_path);
     if name_or_path != "none" && path.is_file() {
         let text = crate::error::read_text(path)?;
-        if is_log_file(path, &text) {
+        if is_log_file_with(path, &text, opts) {
             let (day, mut notes) = log_day(path, opts)?;
             let file = path.display().to_string();
             let Some(s) = day.driven_service_load() else {
@@ -210,19 +230,19 @@ pub fn load_service(
 
 /// Whether CSV `text` is a telematics log rather than a trace ([`log::looks_like_log`] on its
 /// first line that is not a comment).
-fn is_log_csv(text: &str) -> bool {
+/// The names of a CSV's header line (the first that is not blank or a `#` comment).
+fn header_names(text: &str) -> Vec<&str> {
     let Some(header) = text
         .lines()
         .map(str::trim)
         .find(|l| !l.is_empty() && !l.starts_with('#'))
     else {
-        return false;
+        return Vec::new();
     };
-    let names: Vec<&str> = header
+    header
         .split(',')
         .map(|h| h.trim().trim_start_matches('\u{feff}').trim_matches('"'))
-        .collect();
-    log::looks_like_log(&names)
+        .collect()
 }
 
 /// A telematics CSV or GPX log of one day as a drive cycle, through the same pipeline as
@@ -264,7 +284,7 @@ pub(crate) fn load_with_base(
     let is_toml = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-    if is_log_file(&path, &text) {
+    if is_log_file_with(&path, &text, opts) {
         return load_log_day(&path, opts);
     }
     if is_toml {

@@ -235,3 +235,56 @@ fn bad_entries_name_file_line_and_field() {
         assert!(e.contains(want), "{body:?}: {e}");
     }
 }
+
+#[test]
+fn logs_an_observation_names_are_read_with_the_log_options() {
+    let base = Params::defaults();
+    let dir = tempfile::tempdir().unwrap();
+    // A vendor export with German headers: seconds, km/h, and a driver column raps ignores.
+    let mut log = String::from("Zeit,Geschw,Fahrer\n");
+    for k in 0..900 {
+        let v = if (k / 150) % 2 == 0 { 0.0 } else { 36.0 };
+        log.push_str(&format!("{k},{v},A\n"));
+    }
+    std::fs::write(dir.path().join("day.csv"), log).unwrap();
+    let text = "[[observation]]\nlabel = \"day\"\nquantity = \"fuel_l\"\ncycle = \"day.csv\"\nvalue = 1.0\nsigma = 0.1\n";
+    let parse = |opts: &raps::cycle::LogOptions| {
+        ObservationSet::parse_with(
+            "obs.toml",
+            text,
+            dir.path(),
+            &ServiceLoad::default_reefer(),
+            &base.banks,
+            opts,
+        )
+    };
+    // With the defaults the reader cannot find the time and speed columns, and says where.
+    let e = parse(&Default::default()).unwrap_err().to_string();
+    assert!(
+        e.contains("obs.toml:4") && e.contains("observation.cycle"),
+        "{e}"
+    );
+    let opts: raps::cycle::LogOptions = toml::from_str(
+        "min_day_s = 1\n[columns]\ntime = \"Zeit\"\nspeed = \"Geschw\"\n[units]\ntime = \"s\"\nspeed = \"km/h\"",
+    )
+    .unwrap();
+    let set = parse(&opts).unwrap();
+    let c = &set.inputs[set.observations[0].input].cycle;
+    // Three driving stretches of 150 s at 10 m/s.
+    assert!(
+        (c.distance_km() - 4.5).abs() < 0.05,
+        "{} km",
+        c.distance_km()
+    );
+    // --cycle reads the same file the same way with the same options.
+    let path = dir.path().join("day.csv");
+    let direct = cycle::load_with(path.to_str().unwrap(), &opts).unwrap();
+    assert_eq!(direct.speed_mps, c.speed_mps);
+    assert!(
+        set.notices.iter().any(
+            |n| n.starts_with("obs.toml:4: observation.cycle day.csv:") && n.contains("Fahrer")
+        ),
+        "{:?}",
+        set.notices
+    );
+}
