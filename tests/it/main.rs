@@ -15,6 +15,7 @@ mod cycles;
 mod depends;
 mod energy;
 mod energy_flow;
+mod fastsim_reference;
 mod fit_generator;
 mod fleet;
 mod fleet_analysis;
