@@ -115,6 +115,17 @@ anchored rather than fitted to the thesis (docs/model.md §6)"
 measurement of a warm restart); the thesis and our default count restarts as free, so short \
 stops save more than they do (docs/model.md §9)"
         }
+        Factor::AlternatorDrive => {
+            "the baseline van feeds an electric reefer through its OEM alternator, at the cited \
+η = 0.55 × 0.98 (a 14 V alternator at part load and its belt; Remy's white paper): each kWh of \
+reefer load costs the engine about 1.9 kWh of shaft work (docs/model.md §9)"
+        }
+        Factor::SeparateUnit => {
+            "the baseline van's reefer is a separate unit with its own small diesel, as on box \
+trucks: the van's engine carries no reefer load, and the unit burns 0.60 L/h unloaded plus \
+0.325 L per kWh delivered (an estimate for a small truck unit; docs/model.md §9), priced like \
+the van's fuel"
+        }
     }
 }
 
@@ -370,6 +381,18 @@ pub fn setting_words(f: Factor, sc: &Scenario, default: &Scenario) -> String {
             crate::study::depends::RESTART_IDLE_S
         ),
         Factor::RegenWheelOnly => "the `wheel_only` regen rule".into(),
+        Factor::AlternatorDrive => format!(
+            "the baseline van's reefer fed through its alternator at the cited η = {} ({:.2} \
+instead of {:.2} L/h standing with the reefer on)",
+            crate::vehicle::ServiceDriveKind::Alternator.default_efficiency(),
+            sc.idle_fuel_lph,
+            default.idle_fuel_lph
+        ),
+        Factor::SeparateUnit => format!(
+            "the baseline van's reefer run by a separate unit burning its own fuel ({:.2} \
+instead of {:.2} L/h standing with the reefer on, the unit's included)",
+            sc.idle_fuel_lph, default.idle_fuel_lph
+        ),
         Factor::OverloadIgnored => "overload ignored".into(),
         Factor::AnchoredEngine => format!(
             "the engine anchored to measured idle and EPA fuel ({:.2} instead of {:.2} L/h \

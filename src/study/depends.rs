@@ -6,7 +6,10 @@
 //! slope, the conventional van's reefer drive (η_aux), the stop policy (a shutdown delay), the
 //! regen rule and the overload rule; and, one at a time only, the engine anchored to measured
 //! idle and EPA fuel (the anchored V8 van's engine fit on the thesis' van, docs/model.md §6)
-//! and the fuel of every engine restart (docs/model.md §9). Each [`Scenario`] records exactly which parameters
+//! and the fuel of every engine restart (docs/model.md §9), and the conventional van's two other
+//! named service-load baselines at their cited defaults, an alternator-fed reefer and a separate
+//! unit with its own fuel (docs/model.md §9, "The conventional van's service drive"). Each
+//! [`Scenario`] records exactly which parameters
 //! differ from the default ([`changes`], a comparison of the two parameter sets, not a
 //! list kept by hand), the conventional van's fuel, and the best design found by
 //! [`super::search`] (the study grid thinned and refined: ~15 % of its designs).
@@ -29,7 +32,7 @@ use crate::progress::Progress;
 use crate::sim::trace::{Observer, TraceRow};
 use crate::sim::{Case, Evaluation};
 use crate::sweep::GridRequest;
-use crate::vehicle::{OverloadRule, RegenRule};
+use crate::vehicle::{OverloadRule, RegenRule, ServiceDrive, ServiceDriveKind};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -55,6 +58,13 @@ pub enum Factor {
     /// Every engine restart of the RAPS van burns [`RESTART_IDLE_S`] of idle fuel (the
     /// thesis and our default: restarts are free).
     RestartFuel,
+    /// The conventional van feeds its reefer through the OEM alternator at the cited
+    /// efficiency ([`ServiceDrive::cited`]: alternator 0.55 × belt 0.98, Remy) instead of the
+    /// thesis' lossless belt.
+    AlternatorDrive,
+    /// The conventional van's reefer is a separate unit burning its own fuel by the default
+    /// map ([`ServiceDrive::cited`]); the van's engine carries no service load.
+    SeparateUnit,
 }
 
 /// Seconds of idle fuel per warm restart: Argonne measured a warm restart at about 10 s of
@@ -104,13 +114,28 @@ pub const STOP_DELAYS_S: [f64; 2] = [30.0, 120.0];
 const NAMES: [&str; 2] = ["vehicle.name", "vehicle.description"];
 
 impl Factor {
-    /// Every factor tried one at a time: the chain, the stop delays, the anchored engine.
+    /// Every factor tried one at a time: the chain, the stop delays, the anchored engine,
+    /// restart fuel and the two other service-load baselines.
     pub fn one_at_a_time() -> Vec<Factor> {
         CHAIN
             .into_iter()
             .chain(STOP_DELAYS_S.map(|seconds| Factor::StopDelay { seconds }))
-            .chain([Factor::AnchoredEngine, Factor::RestartFuel])
+            .chain([
+                Factor::AnchoredEngine,
+                Factor::RestartFuel,
+                Factor::AlternatorDrive,
+                Factor::SeparateUnit,
+            ])
             .collect()
+    }
+
+    /// Whether the factor sets the conventional van's reefer drive (`[service_drive]`): the
+    /// thesis-like drive and the two cited baselines set the same parameters.
+    pub fn is_reefer_drive(self) -> bool {
+        matches!(
+            self,
+            Factor::ReeferDrive | Factor::AlternatorDrive | Factor::SeparateUnit
+        )
     }
 
     /// The assumption's name: `idle fuel rate`, `stop policy`, ….
@@ -124,6 +149,8 @@ impl Factor {
             Factor::OverloadIgnored => "overload rule",
             Factor::AnchoredEngine => "engine anchored to measured idle and EPA fuel",
             Factor::RestartFuel => "restart fuel",
+            Factor::AlternatorDrive => "alternator-fed reefer",
+            Factor::SeparateUnit => "separate reefer unit",
         }
     }
 
@@ -138,6 +165,11 @@ impl Factor {
             Factor::OverloadIgnored => "ignore".into(),
             Factor::AnchoredEngine => "anchored".into(),
             Factor::RestartFuel => format!("{RESTART_IDLE_S:.0} s of idle fuel"),
+            Factor::AlternatorDrive => format!(
+                "cited η = {}",
+                ServiceDriveKind::Alternator.default_efficiency()
+            ),
+            Factor::SeparateUnit => "default fuel map".into(),
         }
     }
 
@@ -161,6 +193,13 @@ impl Factor {
                 "vehicle.engine.willans_e",
             ],
             Factor::RestartFuel => &["vehicle.engine.restart_idle_s"],
+            Factor::AlternatorDrive => &[
+                "vehicle.service_drive.kind",
+                "vehicle.service_drive.efficiency",
+            ],
+            // The thesis' van already carries the default unit map and η = 1, the value a
+            // separate unit's (unused) efficiency defaults to.
+            Factor::SeparateUnit => &["vehicle.service_drive.kind"],
         }
     }
 
@@ -187,6 +226,12 @@ impl Factor {
                 p.vehicle.driveline.transmission_efficiency = an.driveline.transmission_efficiency;
             }
             Factor::RestartFuel => e.restart_idle_s = RESTART_IDLE_S,
+            Factor::AlternatorDrive => {
+                p.vehicle.service_drive = ServiceDrive::cited(ServiceDriveKind::Alternator)
+            }
+            Factor::SeparateUnit => {
+                p.vehicle.service_drive = ServiceDrive::cited(ServiceDriveKind::SeparateUnit)
+            }
         }
     }
 }

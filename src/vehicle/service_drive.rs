@@ -114,6 +114,19 @@ impl ServiceDrive {
         }
     }
 
+    /// `kind` at its cited defaults: the kind's default efficiency
+    /// ([`ServiceDriveKind::default_efficiency`]) and the default unit map
+    /// ([`DEFAULT_UNIT_LOAD_W`], [`DEFAULT_UNIT_FUEL_L_PER_H`]), as a `[service_drive]` table
+    /// that names only its kind reads.
+    pub fn cited(kind: ServiceDriveKind) -> ServiceDrive {
+        ServiceDrive {
+            kind,
+            efficiency: kind.default_efficiency(),
+            unit_load_w: DEFAULT_UNIT_LOAD_W.to_vec(),
+            unit_fuel_l_per_h: DEFAULT_UNIT_FUEL_L_PER_H.to_vec(),
+        }
+    }
+
     /// Shaft power the van's engine gives the service unit for service power `p_aux_w`, W:
     /// `P_aux/η`, or 0 for a separate unit.
     #[inline]

@@ -83,8 +83,7 @@ fn raps_run(p: &Params, c: DriveCycle) -> Raps {
         aero_kwh: l.aero_j / 3.6e6,
         rolling_kwh: l.rolling_j / 3.6e6,
         // The ledger's loss less its braking side, (1 − η)·wheel braking (docs/model.md §16).
-        driveline_traction_loss_kwh: (l.driveline_loss_j - (1.0 - eta) * l.wheel_braking_j)
-            / 3.6e6,
+        driveline_traction_loss_kwh: (l.driveline_loss_j - (1.0 - eta) * l.wheel_braking_j) / 3.6e6,
     }
 }
 
