@@ -123,8 +123,8 @@ reefer load costs the engine about 1.9 kWh of shaft work (docs/model.md §9)"
         Factor::SeparateUnit => {
             "the baseline van's reefer is a separate unit with its own small diesel, as on box \
 trucks: the van's engine carries no reefer load, and the unit burns 0.60 L/h unloaded plus \
-0.325 L per kWh delivered (an estimate for a small truck unit; docs/model.md §9), priced like \
-the van's fuel"
+0.325 L per kWh delivered (an estimate for a small truck unit; docs/model.md §9), its litres \
+priced and counted for CO₂ as the van's own fuel (a diesel unit at the gasoline price)"
         }
     }
 }
@@ -390,7 +390,8 @@ instead of {:.2} L/h standing with the reefer on)",
         ),
         Factor::SeparateUnit => format!(
             "the baseline van's reefer run by a separate unit burning its own fuel ({:.2} \
-instead of {:.2} L/h standing with the reefer on, the unit's included)",
+instead of {:.2} L/h standing with the reefer on, the unit's included, all at the van's fuel \
+price)",
             sc.idle_fuel_lph, default.idle_fuel_lph
         ),
         Factor::OverloadIgnored => "overload ignored".into(),
