@@ -374,6 +374,7 @@ pub fn setting_words(f: Factor, sc: &Scenario, default: &Scenario) -> String {
             format!("{name} {}{unit}", value_text(&c.to))
         })
         .collect();
+    let (now, was) = (sc.idle_fuel_lph, default.idle_fuel_lph);
     match f {
         Factor::StopDelay { seconds } => format!("a {seconds:.0} s shutdown delay"),
         Factor::RestartFuel => format!(
@@ -382,31 +383,24 @@ pub fn setting_words(f: Factor, sc: &Scenario, default: &Scenario) -> String {
         ),
         Factor::RegenWheelOnly => "the `wheel_only` regen rule".into(),
         Factor::AlternatorDrive => format!(
-            "the baseline van's reefer fed through its alternator at the cited η = {} ({:.2} \
-instead of {:.2} L/h standing with the reefer on)",
-            crate::vehicle::ServiceDriveKind::Alternator.default_efficiency(),
-            sc.idle_fuel_lph,
-            default.idle_fuel_lph
+            "the baseline van's reefer fed through its alternator at the cited η = {} ({now:.2} \
+instead of {was:.2} L/h standing with the reefer on)",
+            crate::vehicle::ServiceDriveKind::Alternator.default_efficiency()
         ),
         Factor::SeparateUnit => format!(
-            "the baseline van's reefer run by a separate unit burning its own fuel ({:.2} \
-instead of {:.2} L/h standing with the reefer on, the unit's included, all at the van's fuel \
-price)",
-            sc.idle_fuel_lph, default.idle_fuel_lph
+            "the baseline van's reefer run by a separate unit burning its own fuel ({now:.2} \
+instead of {was:.2} L/h standing with the reefer on, the unit's included, all at the van's fuel \
+price)"
         ),
         Factor::OverloadIgnored => "overload ignored".into(),
         Factor::AnchoredEngine => format!(
-            "the engine anchored to measured idle and EPA fuel ({:.2} instead of {:.2} L/h \
+            "the engine anchored to measured idle and EPA fuel ({now:.2} instead of {was:.2} L/h \
 standing with the reefer on: {})",
-            sc.idle_fuel_lph,
-            default.idle_fuel_lph,
             to.join(", ")
         ),
         Factor::IdleFuelRate => format!(
-            "the thesis-like idle fuel rate ({:.2} instead of {:.2} L/h standing with the reefer \
-on: {})",
-            sc.idle_fuel_lph,
-            default.idle_fuel_lph,
+            "the thesis-like idle fuel rate ({now:.2} instead of {was:.2} L/h standing with the \
+reefer on: {})",
             to.join(", ")
         ),
         f => format!("the thesis-like {} ({})", f.name(), to.join(", ")),
