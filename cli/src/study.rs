@@ -44,7 +44,8 @@ pub struct StudyArgs {
     /// (about a minute on the CPU backend of a 2-core machine); the same as --soc-step 0.01.
     #[arg(long, conflicts_with = "soc_step")]
     pub full: bool,
-    /// Battery budget that sets each bank's largest count, $ (tax included).
+    /// Battery budget that sets each bank's largest count, in the economics' currency (tax
+    /// included).
     #[arg(long, default_value_t = 5000.0, allow_negative_numbers = true)]
     pub battery_budget: f64,
     /// Seed of GA and SA.

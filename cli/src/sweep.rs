@@ -42,7 +42,8 @@ pub struct SweepArgs {
     /// Largest bank count for every bank (default: what --battery-budget buys).
     #[arg(long)]
     pub banks_max: Option<u32>,
-    /// Budget that sets the default largest bank count per bank, $ (tax included).
+    /// Budget that sets the default largest bank count per bank, in the economics' currency
+    /// (tax included).
     #[arg(long, default_value_t = 5000.0, allow_negative_numbers = true)]
     pub battery_budget: f64,
     /// Write every result to this CSV (streamed; resumable; columns in docs/sweep-csv.md),

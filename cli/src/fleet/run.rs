@@ -28,7 +28,8 @@ pub struct GridArgs {
     /// Threshold step of the grid (the study's default).
     #[arg(long, default_value_t = 0.02, allow_negative_numbers = true)]
     pub soc_step: f64,
-    /// Battery budget that sets each bank's largest count, $ (tax included).
+    /// Battery budget that sets each bank's largest count, in the economics' currency (tax
+    /// included).
     #[arg(long, default_value_t = 5000.0, allow_negative_numbers = true)]
     pub battery_budget: f64,
     /// Largest bank count of every bank (instead of the battery budget's).
@@ -99,8 +100,9 @@ pub struct RunArgs {
     /// Capex–saving options per vehicle for the budget plan (1 to 255).
     #[arg(long = "plan-options", default_value_t = 6, value_name = "N")]
     pub options: usize,
-    /// Capital budget, $ (default: the manifest's `capital_budget_money`).
-    #[arg(long, value_name = "USD", allow_negative_numbers = true)]
+    /// Capital budget, in the economics' currency (default: the manifest's
+    /// `capital_budget_money`).
+    #[arg(long, value_name = "MONEY", allow_negative_numbers = true)]
     pub budget: Option<f64>,
     /// Refine each vehicle's optimum by GA and SA over all its days (holds one vehicle's
     /// days in memory at a time).

@@ -208,7 +208,7 @@ pub(super) fn nice_step(span: f64, target: usize, integer: bool) -> f64 {
     if !(raw.is_finite() && raw > 0.0) {
         return 1.0;
     }
-    if integer && span <= 15.0 {
+    if integer && raw <= 1.0 {
         return 1.0;
     }
     let mag = 10f64.powf(raw.log10().floor());
@@ -264,7 +264,9 @@ impl TickFormat {
         let step = step.abs();
         let (scale, suffix) = if max_abs >= 1e6 && step >= 1e5 && max_abs < 1e12 {
             (1e6, "M")
-        } else if max_abs >= 1e4 && step >= 1e3 && max_abs < 1e12 {
+        } else if max_abs >= 1e5 && step >= 1e3 && max_abs < 1e12 {
+            // Up to 99,999 in full with thousands separators, as amounts read in the text
+            // ("60,000" beside "4,000" on the other axis, not "60k").
             (1e3, "k")
         } else {
             (1.0, "")

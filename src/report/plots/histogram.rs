@@ -200,7 +200,8 @@ pub fn draw_histogram<DB: DrawingBackend>(
         0.0,
         y_hi,
         tick_target(h.saturating_sub(X_LABEL_AREA + 20), 45),
-        top > 0.0 && top < 20.0 && counts().all(|c| c.fract() == 0.0),
+        // Counts (of vehicles, scenarios) tick in whole numbers, weighted ones too.
+        top >= 1.0,
     );
     let mut chart = ChartBuilder::on(&chart_area)
         .margin(10)
