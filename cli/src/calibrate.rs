@@ -272,7 +272,7 @@ pub fn fit_generator(a: &FitGeneratorArgs) -> Result<()> {
             a.load_share
         );
     }
-    raps::report::folder::check_replaceable(&a.out, "generator-fit")?;
+    generator::FOLDER.check(&a.out)?;
     let base = a.model.params()?;
     let pts = generator::load_bench(&a.bench)?;
     let cfg = GenFitConfig {
@@ -295,18 +295,8 @@ pub fn fit_generator(a: &FitGeneratorArgs) -> Result<()> {
             100.0 * cfg.load_share
         ),
     ];
-    let toml_text = generator::generator_toml(&fit.generator, &header)?;
-    let (cur, eff) = generator::plots(&pts, &fit)?;
+    generator::write_report(&a.out, &pts, &fit, &header)?;
     let json = serde_json::to_string_pretty(&fit)?;
-    raps::report::folder::check_replaceable(&a.out, "generator-fit")?;
-    raps::fsio::replace_dir(&a.out, |d| -> Result<()> {
-        write_atomic(&d.join("generator.toml"), toml_text.as_bytes())?;
-        write_atomic(&d.join("fit.json"), json.as_bytes())?;
-        write_atomic(&d.join("figures/max_current.svg"), cur.as_bytes())?;
-        write_atomic(&d.join("figures/efficiency.svg"), eff.as_bytes())?;
-        raps::report::folder::seal(d, "generator-fit")?;
-        Ok(())
-    })?;
     if a.json {
         println!("{json}");
     } else {

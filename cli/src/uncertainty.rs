@@ -77,7 +77,7 @@ pub struct UncertaintyArgs {
 }
 
 pub fn run(a: &UncertaintyArgs) -> Result<()> {
-    raps::report::folder::check_replaceable(&a.out, report::MARKER_KIND)?;
+    report::FOLDER.check(&a.out)?;
     let src = sources(&a.model);
     let base = a.model.params()?;
     let dists = dist::load(&a.distributions, &base)?;

@@ -32,7 +32,7 @@ pub struct ValidateArgs {
 
 pub fn run(a: &ValidateArgs) -> Result<()> {
     if let Some(out) = &a.out {
-        raps::report::folder::check_replaceable(out, raps::calib::validate::MARKER_KIND)?;
+        raps::calib::validate::FOLDER.check(out)?;
     }
     let log = Log::load_with(&a.log, &a.model.log_options()?)?;
     let mut params = a.model.params()?;

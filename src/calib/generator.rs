@@ -24,6 +24,7 @@
 
 use super::CalibError;
 use crate::error::{InputError, read_text};
+use crate::report::folder::{self, Contents, FolderKind};
 use crate::report::plots::{self, PointsAndCurves, Series, Size, desc};
 use crate::vehicle::Generator;
 use serde::Serialize;
@@ -472,6 +473,30 @@ pub fn plots(points: &[BenchPoint], fit: &GeneratorFit) -> Result<(String, Strin
         Size::new(900, 420),
     )?;
     Ok((current, efficiency))
+}
+
+/// The generator-fit folder (`fit-generator --out`).
+pub const FOLDER: FolderKind = FolderKind::marked("generator-fit", "the generator-fit report");
+
+/// Writes the fit's folder `out` ([`folder::write`]): `generator.toml` (the drop-in section
+/// under `header`), `fit.json`, and the two figures of [`plots`] in `figures/`.
+pub fn write_report(
+    out: &Path,
+    points: &[BenchPoint],
+    fit: &GeneratorFit,
+    header: &[String],
+) -> Result<(), CalibError> {
+    FOLDER.check(out)?;
+    let toml_text = generator_toml(&fit.generator, header)?;
+    let (current, efficiency) = plots(points, fit)?;
+    let json = serde_json::to_string_pretty(fit).map_err(|e| CalibError::Problem(e.to_string()))?;
+    let contents = Contents::new()
+        .file("generator.toml", toml_text)
+        .file("fit.json", json)
+        .file("figures/max_current.svg", current)
+        .file("figures/efficiency.svg", efficiency);
+    folder::write(out, &FOLDER, contents)?;
+    Ok(())
 }
 
 #[cfg(test)]

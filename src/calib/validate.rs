@@ -23,7 +23,7 @@ use super::log::{Channel, Gap, Log};
 use crate::design::Design;
 use crate::nonfinite;
 use crate::report::doc::{Block, Table};
-use crate::report::folder::{self, write_doc};
+use crate::report::folder::{self, Contents, FolderKind};
 use crate::report::plots::{self, Size, desc};
 use crate::sim::{self, Case, trace::TraceRow};
 use crate::vehicle::engine::RAD_PER_RPM;
@@ -387,16 +387,18 @@ pub fn blocks(v: &Validation, command: &str) -> Result<Vec<Block>, CalibError> {
 /// Marker kind of a validation report folder.
 pub const MARKER_KIND: &str = "validation";
 
+/// The validation report folder.
+pub const FOLDER: FolderKind = FolderKind::marked(MARKER_KIND, "the validation report");
+
 /// Writes `validation.json`, `report.md`, `report.html` and `figures/*.svg` into `out`
 /// atomically; refuses a non-empty folder raps did not write.
 pub fn write_report(out: &Path, v: &Validation, command: &str) -> Result<(), CalibError> {
-    folder::check_replaceable(out, MARKER_KIND)?;
+    FOLDER.check(out)?;
     let blocks = blocks(v, command)?;
     let json = serde_json::to_string_pretty(v).map_err(|e| CalibError::Problem(e.to_string()))?;
-    crate::fsio::replace_dir(out, |dir| -> Result<(), CalibError> {
-        write_doc(dir, &format!("Validation: {}", v.log), &blocks)?;
-        crate::fsio::write_atomic(&dir.join("validation.json"), json.as_bytes())?;
-        folder::seal(dir, MARKER_KIND)?;
-        Ok(())
-    })
+    let contents = Contents::new()
+        .doc(format!("Validation: {}", v.log), &blocks)
+        .file("validation.json", json);
+    folder::write(out, &FOLDER, contents)?;
+    Ok(())
 }

@@ -10,8 +10,9 @@
 
 use super::ReportError;
 pub use super::csv::{by_count_csv, convergence_csv, depends_csv, ledger_csv, optima_csv};
-use super::doc::{Block, html, markdown};
+use super::doc::Block;
 use super::figures::day_figures;
+use super::folder::{self, Contents, FolderKind};
 use super::format::{day_phrase, per_l, pretty_cycle};
 use super::tables::{fuel_table, optima_tables, optimiser_table};
 use super::verdict::{glance_table, headline_figure, verdict};
@@ -280,22 +281,25 @@ fn signed_report(dir: &Path) -> bool {
         .is_some_and(|v| v.get("raps_version").is_some())
 }
 
+/// The case-study report folder: marker kind `case-study`; a folder of the known entries
+/// with a `params.json` that names `raps_version` is one an older raps wrote.
+pub const FOLDER: FolderKind = FolderKind {
+    name: MARKER_KIND,
+    what: "the report",
+    known: known_report_entry,
+    signed: signed_report,
+};
+
 /// Checks, before any work, that `out` may receive a report: absent, empty, or a report
 /// that raps wrote with nothing added by hand. Anything else (the working folder, a file,
 /// a user's folder) is refused with what is there and what to do.
 pub fn check_out(out: &Path) -> Result<crate::fsio::marker::DirState, FsError> {
-    let kind = crate::fsio::marker::Kind {
-        name: MARKER_KIND,
-        known: &known_report_entry,
-        signed: &signed_report,
-    };
-    crate::fsio::marker::check_replaceable(out, &kind, "the report")
+    FOLDER.check(out)
 }
 
-/// Writes the report folder `out` atomically ([`crate::fsio::replace_dir`]): everything goes
-/// to a temporary sibling folder, synced, that then replaces `out`; an existing report is
+/// Writes the report folder `out` atomically ([`folder::write`]): an existing report is
 /// removed only once the new one is whole. `out` must pass [`check_out`] (checked again
-/// here); the new folder carries the marker that lists what raps wrote.
+/// there); the new folder carries the marker that lists what raps wrote.
 pub fn write(
     s: &Study,
     service: &crate::cycle::ServiceLoad,
@@ -319,27 +323,15 @@ pub fn write(
         "backend": s.backend,
     });
     let params = serde_json::to_string_pretty(&params).expect("params serialise");
-    crate::fsio::replace_dir(out, |tmp| -> Result<()> {
-        crate::fsio::create_dir_all(&tmp.join("figures"))?;
-        let put = |rel: &str, bytes: &[u8]| -> Result<()> {
-            let p = tmp.join(rel);
-            std::fs::write(&p, bytes).map_err(|e| FsError::new("writing", &p, e))?;
-            Ok(())
-        };
-        for b in &blocks {
-            if let Block::Figure { file, svg, .. } = b {
-                put(&format!("figures/{file}"), svg.as_bytes())?;
-            }
-        }
-        put("report.md", markdown(&blocks).as_bytes())?;
-        put("report.html", html("RAPS case study", &blocks).as_bytes())?;
-        put("optima.csv", optima_csv(s).as_bytes())?;
-        put("convergence.csv", convergence_csv(s).as_bytes())?;
-        put("j_vs_banks.csv", by_count_csv(s).as_bytes())?;
-        put("ledger.csv", ledger_csv(s).as_bytes())?;
-        put("depends.csv", depends_csv(s).as_bytes())?;
-        put("params.json", params.as_bytes())?;
-        crate::fsio::marker::seal(tmp, MARKER_KIND)?;
-        Ok(())
-    })
+    let contents = Contents::new()
+        .folder("figures")
+        .doc("RAPS case study", &blocks)
+        .file("optima.csv", optima_csv(s))
+        .file("convergence.csv", convergence_csv(s))
+        .file("j_vs_banks.csv", by_count_csv(s))
+        .file("ledger.csv", ledger_csv(s))
+        .file("depends.csv", depends_csv(s))
+        .file("params.json", params);
+    folder::write(out, &FOLDER, contents)?;
+    Ok(())
 }

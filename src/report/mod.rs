@@ -2,7 +2,9 @@
 //! plotters) and the case-study report ([`case_study`]): its verdict ([`verdict`]), tables
 //! ([`tables`]), figures ([`figures`]), what the conclusion depends on ([`depends`]), the
 //! thesis-like preset ([`thesis_like`]), where the energy goes ([`energy`]) and CSV files
-//! ([`csv`]), numbers written by [`format`](mod@format).
+//! ([`csv`]), numbers written by [`format`](mod@format). Every report folder (these, and
+//! those of validation, uncertainty, generator fits and `fleet ingest`) is written by
+//! [`folder::write`].
 
 pub mod case_study;
 pub mod csv;

@@ -6,7 +6,7 @@
 use super::dist::Dist;
 use super::{Analysis, DesignStats, LEVELS, UncertaintyError};
 use crate::report::doc::{Block, Table};
-use crate::report::folder::{self, write_doc};
+use crate::report::folder::{self, Contents, FolderKind};
 use crate::report::format::amount;
 use crate::report::plots::{self, Size, Tornado, TornadoBar, desc};
 use std::fmt::Write;
@@ -653,19 +653,20 @@ fn number(v: f64) -> String {
 /// Marker kind of an uncertainty report folder.
 pub const MARKER_KIND: &str = "uncertainty";
 
+/// The uncertainty report folder.
+pub const FOLDER: FolderKind = FolderKind::marked(MARKER_KIND, "the uncertainty report");
+
 /// Writes the report folder.
 pub fn write(out: &Path, a: &Analysis, command: &str) -> Result<(), UncertaintyError> {
-    folder::check_replaceable(out, MARKER_KIND)?;
+    FOLDER.check(out)?;
     let blocks = blocks(a, command)?;
     let json =
         serde_json::to_string_pretty(a).map_err(|e| UncertaintyError::Problem(e.to_string()))?;
-    let (dc, sc) = (designs_csv(a), scenarios_csv(a));
-    crate::fsio::replace_dir(out, |dir| -> Result<(), UncertaintyError> {
-        write_doc(dir, "RAPS uncertainty", &blocks)?;
-        crate::fsio::write_atomic(&dir.join("analysis.json"), json.as_bytes())?;
-        crate::fsio::write_atomic(&dir.join("designs.csv"), dc.as_bytes())?;
-        crate::fsio::write_atomic(&dir.join("scenarios.csv"), sc.as_bytes())?;
-        folder::seal(dir, MARKER_KIND)?;
-        Ok(())
-    })
+    let contents = Contents::new()
+        .doc("RAPS uncertainty", &blocks)
+        .file("analysis.json", json)
+        .file("designs.csv", designs_csv(a))
+        .file("scenarios.csv", scenarios_csv(a));
+    folder::write(out, &FOLDER, contents)?;
+    Ok(())
 }

@@ -29,6 +29,7 @@ use raps::cycle::stats::{self, DayStats};
 use raps::fleet::synth_write::{self, LogFormat, SynthOptions};
 use raps::fleet::{Fleet, FleetDay};
 use raps::fsio::marker;
+use raps::report::folder::{self, Contents, FolderKind};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -312,8 +313,8 @@ fn print_check_table(fleet: &Fleet, per_vehicle: &[Totals]) {
     }
 }
 
-/// Marker kind of a `fleet ingest` folder ([`raps::fsio::marker`]).
-const INGEST_KIND: &str = "log-ingest";
+/// A `fleet ingest` folder: the days as traces, their statistics and the ingest report.
+const INGEST: FolderKind = FolderKind::marked("log-ingest", "the ingested days");
 
 fn ingest(a: &IngestArgs) -> Result<()> {
     let opts = match &a.options {
@@ -330,47 +331,38 @@ fn ingest(a: &IngestArgs) -> Result<()> {
     let mut inputs = vec![a.log.as_path()];
     inputs.extend(a.options.as_deref());
     marker::check_not_input(&a.out, &inputs, "the ingested days")?;
-    let kind = marker::Kind {
-        name: INGEST_KIND,
-        known: &|_| false,
-        signed: &|_| false,
-    };
-    marker::check_replaceable(&a.out, &kind, "the ingested days")?;
+    INGEST.check(&a.out)?;
     let l = log::load(&a.log, &opts)?;
     for line in l.report.summary() {
         crate::say::note(line);
     }
     // Each day as the model simulates it: parked stretches cut, so that `simulate --cycle`
     // on a day file, `fleet check` and `fleet run` agree.
-    raps::fsio::replace_dir(&a.out, |dir| -> Result<()> {
-        let mut rows = Vec::new();
-        for d in &l.days {
-            let c = d.driven_cycle();
-            let mut text = String::from(if c.grade.is_empty() {
-                "time_s,speed_mps\n"
-            } else {
-                "time_s,speed_mps,grade\n"
-            });
-            for (k, v) in c.speed_mps.iter().enumerate() {
-                match c.grade.get(k) {
-                    // Shortest round-trip form: the trace reads back bit for bit.
-                    Some(g) => text.push_str(&format!("{k},{v},{g}\n")),
-                    None => text.push_str(&format!("{k},{v}\n")),
-                }
+    let mut contents = Contents::new();
+    let mut rows = Vec::new();
+    for d in &l.days {
+        let c = d.driven_cycle();
+        let mut text = String::from(if c.grade.is_empty() {
+            "time_s,speed_mps\n"
+        } else {
+            "time_s,speed_mps,grade\n"
+        });
+        for (k, v) in c.speed_mps.iter().enumerate() {
+            match c.grade.get(k) {
+                // Shortest round-trip form: the trace reads back bit for bit.
+                Some(g) => text.push_str(&format!("{k},{v},{g}\n")),
+                None => text.push_str(&format!("{k},{v}\n")),
             }
-            write_atomic(&dir.join(format!("{}.csv", d.cycle.name)), text.as_bytes())?;
-            rows.push(stats::of_day(d));
         }
-        let mut buf = Vec::new();
-        stats::write_csv(&mut buf, &rows)?;
-        write_atomic(&dir.join("stats.csv"), &buf)?;
-        write_atomic(
-            &dir.join("report.json"),
-            serde_json::to_string_pretty(&l.report)?.as_bytes(),
-        )?;
-        marker::seal(dir, INGEST_KIND)?;
-        Ok(())
-    })?;
+        contents = contents.file(format!("{}.csv", d.cycle.name), text);
+        rows.push(stats::of_day(d));
+    }
+    let mut buf = Vec::new();
+    stats::write_csv(&mut buf, &rows)?;
+    let contents = contents
+        .file("stats.csv", buf)
+        .file("report.json", serde_json::to_string_pretty(&l.report)?);
+    folder::write(&a.out, &INGEST, contents)?;
     crate::say!(
         "wrote {} to {} (parked stretches cut: {:.0} s)",
         crate::say::count(l.days.len(), "day"),

@@ -13,7 +13,8 @@ pub mod tables;
 pub mod verdict;
 
 use super::ReportError;
-use super::doc::{Block, html, markdown};
+use super::doc::Block;
+use super::folder::{self, Contents, FolderKind};
 use super::format::{amount, per_kwh, per_l};
 use crate::econ::Money;
 use crate::fleet::analysis::FleetStudy;
@@ -217,18 +218,21 @@ fn known_entry(e: &str) -> bool {
             .is_some_and(|f| f.ends_with(".svg") && !f.contains('/'))
 }
 
+/// The fleet report folder: marker kind `fleet-study`.
+pub const FOLDER: FolderKind = FolderKind {
+    name: MARKER_KIND,
+    what: "the fleet report",
+    known: known_entry,
+    signed: |_| false,
+};
+
 /// Checks, before any work, that `out` may receive a fleet report: absent, empty, or a fleet
 /// report raps wrote with nothing added by hand.
 pub fn check_out(out: &Path) -> Result<crate::fsio::marker::DirState, FsError> {
-    let kind = crate::fsio::marker::Kind {
-        name: MARKER_KIND,
-        known: &known_entry,
-        signed: &|_| false,
-    };
-    crate::fsio::marker::check_replaceable(out, &kind, "the fleet report")
+    FOLDER.check(out)
 }
 
-/// Writes the report folder `out` atomically ([`crate::fsio::replace_dir`]).
+/// Writes the report folder `out` atomically ([`folder::write`]).
 pub fn write(s: &FleetStudy, generated: &str, out: &Path) -> Result<()> {
     check_out(out)?;
     let blocks = blocks(s, generated)?;
@@ -254,26 +258,12 @@ pub fn write(s: &FleetStudy, generated: &str, out: &Path) -> Result<()> {
         "certificate": s.certificate,
     });
     let params = serde_json::to_string_pretty(&params).expect("params serialise");
-    let title = format!("RAPS fleet study: {}", s.name);
-    crate::fsio::replace_dir(out, |tmp| -> Result<()> {
-        crate::fsio::create_dir_all(&tmp.join("figures"))?;
-        let put = |rel: &str, bytes: &[u8]| -> Result<()> {
-            let p = tmp.join(rel);
-            std::fs::write(&p, bytes).map_err(|e| FsError::new("writing", &p, e))?;
-            Ok(())
-        };
-        for b in &blocks {
-            if let Block::Figure { file, svg, .. } = b {
-                put(&format!("figures/{file}"), svg.as_bytes())?;
-            }
-        }
-        put("report.md", markdown(&blocks).as_bytes())?;
-        put("report.html", html(&title, &blocks).as_bytes())?;
-        for (name, f) in CSVS {
-            put(name, f(s).as_bytes())?;
-        }
-        put("params.json", params.as_bytes())?;
-        crate::fsio::marker::seal(tmp, MARKER_KIND)?;
-        Ok(())
-    })
+    let mut contents = Contents::new()
+        .folder("figures")
+        .doc(format!("RAPS fleet study: {}", s.name), &blocks);
+    for (name, f) in CSVS {
+        contents = contents.file(name, f(s));
+    }
+    folder::write(out, &FOLDER, contents.file("params.json", params))?;
+    Ok(())
 }
