@@ -10,8 +10,9 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::axes::{self, Axis, X_LABEL_AREA, Y_LABEL_AREA, min_max, padded, palette, tick_target};
-use super::geometry::{Rect, clip_polylines};
+use super::axes::{self, min_max, padded, palette};
+use super::frame::{Frame, Scale};
+use super::geometry::clip_polylines;
 use super::legend::{self, Entry, Swatch};
 use super::{PlotError, Series};
 
@@ -77,30 +78,15 @@ pub fn draw_points_and_curves<DB: DrawingBackend>(
         legend::draw_column(l, &entries, 10)?;
     }
 
-    let (w, h) = chart_area.dim_in_pixel();
-    let x_axis = Axis::linear(
-        x_range.0,
-        x_range.1,
-        tick_target(w.saturating_sub(Y_LABEL_AREA + 20), 90),
-        false,
-    );
-    let y_axis = Axis::linear(
-        y_range.0,
-        y_range.1,
-        tick_target(h.saturating_sub(X_LABEL_AREA + 20), 45),
-        false,
-    );
-    let mut chart = ChartBuilder::on(&chart_area)
-        .margin(10)
-        .margin_right(16)
-        .x_label_area_size(X_LABEL_AREA)
-        .y_label_area_size(Y_LABEL_AREA)
-        .build_cartesian_2d(x_axis.coord(), y_axis.coord())?;
-    let xf = |v: &f64| x_axis.label(*v);
-    let yf = |v: &f64| y_axis.label(*v);
-    axes::mesh(&mut chart, o.x_label, o.y_label, &xf, &yf, true)?;
-
-    let rect = Rect::of(&x_axis, &y_axis);
+    let mut frame = Frame::new(
+        &chart_area,
+        Scale::new(x_range, 90),
+        Scale::new(y_range, 45),
+        0,
+    )?;
+    frame.mesh(o.x_label, o.y_label)?;
+    let rect = frame.rect();
+    let chart = &mut frame.chart;
     for (i, pts) in points.iter().enumerate() {
         let c = palette(i).mix(POINT_ALPHA);
         chart.draw_series(

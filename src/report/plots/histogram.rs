@@ -18,10 +18,9 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::PlotError;
-use super::axes::{
-    self, Axis, FONT, LABEL_PX, X_LABEL_AREA, Y_LABEL_AREA, min_max, padded, palette, ref_line,
-    tick_target,
-};
+use super::axes::Tk;
+use super::axes::{self, FONT, LABEL_PX, Y_LABEL_AREA, min_max, padded, palette, ref_line};
+use super::frame::{Frame, Scale};
 use super::legend::{self, Entry, Swatch};
 
 /// A histogram.
@@ -118,14 +117,6 @@ pub fn draw_histogram<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     o: &Histogram<'_>,
 ) -> Result<(), PlotError> {
-    let several = o.series.len() > 1;
-    let colour = |i: usize| {
-        if several {
-            axes::tint(palette(i), OVERLAP_ALPHA)
-        } else {
-            palette(i)
-        }
-    };
     let vlines: Vec<(usize, f64)> = o
         .vlines
         .iter()
@@ -133,19 +124,7 @@ pub fn draw_histogram<DB: DrawingBackend>(
         .filter(|(_, v)| v.1.is_finite())
         .map(|(k, v)| (k, v.1))
         .collect();
-    let mut entries: Vec<Entry> = o
-        .series
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| !s.0.is_empty())
-        .map(|(i, s)| Entry::new(s.0.clone(), Swatch::Fill(colour(i))))
-        .collect();
-    entries.extend(
-        o.vlines
-            .iter()
-            .enumerate()
-            .map(|(k, v)| Entry::new(v.0.clone(), Swatch::Dashed(ref_line(k)))),
-    );
+    let entries = legend_entries(o);
     let body = axes::title(area, o.title)?;
     let (chart_area, legend_area) = legend::split_right(&body, &entries);
     if let Some(l) = &legend_area {
@@ -157,28 +136,12 @@ pub fn draw_histogram<DB: DrawingBackend>(
         min_max(vlines.iter().map(|v| v.1)).map_or((lo, hi), |(a, b)| (lo.min(a), hi.max(b)));
     let bins = o.edges.len() - 1;
     let width = (o.edges[bins] - o.edges[0]) / bins as f64;
-    // Extra bars: one bin width each, after a gap of half a bin, or further apart when
-    // their labels under the axis need it.
-    let (w, h) = chart_area.dim_in_pixel();
-    let k = o.extra.len() as f64;
-    let need_px = o
-        .extra
-        .iter()
-        .map(|(l, _)| axes::text_width(l, LABEL_PX) as f64 + 10.0)
-        .fold(0.0, f64::max);
-    let plot_px = w.saturating_sub(Y_LABEL_AREA + 30) as f64;
-    // Spaced for their labels where the bins keep half the plot; else side by side, their
-    // labels under the axis on two rows (every second one lower).
-    let stagger = k > 1.0 && plot_px <= 2.0 * k * need_px;
-    // Staggered, a label needs room only against the one two places away.
-    let need = if stagger { 0.5 * need_px } else { need_px };
-    let step = if k > 0.0 && plot_px > 2.0 * k * need {
-        (1.5 * width).max(need * (hi - lo) / (plot_px - k * need))
-    } else {
-        1.5 * width
-    };
-    let row_px = if stagger { LABEL_PX as i32 + 4 } else { 0 };
-    let x_hi = hi + k * step;
+    let plot_px = chart_area
+        .dim_in_pixel()
+        .0
+        .saturating_sub(Y_LABEL_AREA + 30) as f64;
+    let (step, row_px) = extra_spacing(o.extra, plot_px, width, hi - lo);
+    let x_hi = hi + o.extra.len() as f64 * step;
     let counts = || o.series.iter().flat_map(|s| s.1.iter());
     let top = counts()
         .chain(o.extra.iter().map(|(_, c)| c))
@@ -186,44 +149,27 @@ pub fn draw_histogram<DB: DrawingBackend>(
         .filter(|c| c.is_finite())
         .fold(0.0, f64::max);
     let y_hi = if top > 0.0 { top * 1.18 } else { 1.0 };
-    let x_axis = {
-        let mut a = Axis::linear(
-            lo,
-            hi,
-            tick_target(w.saturating_sub(Y_LABEL_AREA + 20), 70),
-            false,
-        );
-        a.hi = x_hi;
-        a
-    };
-    let y_axis = Axis::linear(
-        0.0,
-        y_hi,
-        tick_target(h.saturating_sub(X_LABEL_AREA + 20), 45),
-        top > 0.0 && top < 20.0 && counts().all(|c| c.fract() == 0.0),
-    );
-    let mut chart = ChartBuilder::on(&chart_area)
-        .margin(10)
-        .margin_right(16)
-        .x_label_area_size(X_LABEL_AREA + row_px as u32)
-        .y_label_area_size(Y_LABEL_AREA)
-        .build_cartesian_2d(x_axis.coord(), y_axis.coord())?;
+    let integer_counts = top > 0.0 && top < 20.0 && counts().all(|c| c.fract() == 0.0);
+    let mut frame = Frame::new(
+        &chart_area,
+        Scale::new((lo, hi), 70).reaching(x_hi),
+        Scale::new((0.0, y_hi), 45).integer(integer_counts),
+        row_px as u32,
+    )?;
     // A tick label that would run into an extra bar's label under the axis is left out.
-    let mut x_axis = x_axis;
     for k in 0..o.extra.len() {
         let x = hi + (k + 1) as f64 * step - 0.5 * width;
-        let ex = chart.backend_coord(&(x, 0.0)).0;
+        let ex = frame.chart.backend_coord(&(x, 0.0)).0;
         let ew = axes::text_width(&o.extra[k].0, LABEL_PX) as i32;
-        for (t, l) in x_axis.ticks.iter().zip(x_axis.labels.iter_mut()) {
-            let tx = chart.backend_coord(&(*t, 0.0)).0;
+        for (t, l) in frame.x.ticks.iter().zip(frame.x.labels.iter_mut()) {
+            let tx = frame.chart.backend_coord(&(*t, 0.0)).0;
             if 2 * (tx - ex).abs() < ew + axes::text_width(l, LABEL_PX) as i32 + 8 {
                 l.clear();
             }
         }
     }
-    let xf = |v: &f64| x_axis.label(*v);
-    let yf = |v: &f64| y_axis.label(*v);
-    axes::mesh(&mut chart, o.x_label, o.y_label, &xf, &yf, true)?;
+    frame.mesh(o.x_label, o.y_label)?;
+    let chart = &mut frame.chart;
 
     let mut bars = Vec::new();
     for (i, (_, c)) in o.series.iter().enumerate() {
@@ -247,6 +193,78 @@ pub fn draw_histogram<DB: DrawingBackend>(
             row: (k % 2) as i32 * row_px,
         });
     }
+    draw_bars(chart, &chart_area, &bars, o)?;
+    for (k, x) in &vlines {
+        chart.draw_series(DashedLineSeries::new(
+            vec![(*x, 0.0), (*x, y_hi)],
+            8,
+            5,
+            ref_line(*k).stroke_width(2),
+        ))?;
+    }
+    if top <= 0.0 {
+        axes::no_data_note(&chart.plotting_area().strip_coord_spec())?;
+    }
+    Ok(())
+}
+
+/// The legend: each labelled series' fill, then the reference lines.
+fn legend_entries(o: &Histogram<'_>) -> Vec<Entry> {
+    let several = o.series.len() > 1;
+    let colour = |i: usize| {
+        if several {
+            axes::tint(palette(i), OVERLAP_ALPHA)
+        } else {
+            palette(i)
+        }
+    };
+    let mut entries: Vec<Entry> = o
+        .series
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !s.0.is_empty())
+        .map(|(i, s)| Entry::new(s.0.clone(), Swatch::Fill(colour(i))))
+        .collect();
+    entries.extend(
+        o.vlines
+            .iter()
+            .enumerate()
+            .map(|(k, v)| Entry::new(v.0.clone(), Swatch::Dashed(ref_line(k)))),
+    );
+    entries
+}
+
+/// Where the extra bars go: `(step, row_px)`, the distance in data units from one extra
+/// bar's right edge to the next (the first counts from the bins' end, `span` after their
+/// start) and how much lower every second label is written under the axis. A bar is one bin
+/// `width` wide, after a gap of half a bin, or further apart when the labels need it, where
+/// the bins keep half of the `plot_px` plot; else side by side, the labels on two rows.
+fn extra_spacing(extra: &[(String, f64)], plot_px: f64, width: f64, span: f64) -> (f64, i32) {
+    let k = extra.len() as f64;
+    let need_px = extra
+        .iter()
+        .map(|(l, _)| axes::text_width(l, LABEL_PX) as f64 + 10.0)
+        .fold(0.0, f64::max);
+    let stagger = k > 1.0 && plot_px <= 2.0 * k * need_px;
+    // Staggered, a label needs room only against the one two places away.
+    let need = if stagger { 0.5 * need_px } else { need_px };
+    let step = if k > 0.0 && plot_px > 2.0 * k * need {
+        (1.5 * width).max(need * span / (plot_px - k * need))
+    } else {
+        1.5 * width
+    };
+    (step, if stagger { LABEL_PX as i32 + 4 } else { 0 })
+}
+
+/// Draws the bars (solid with a white outline for one series, translucent for several),
+/// the counts above them and the extra bars' labels under the axis.
+fn draw_bars<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<Tk, Tk>>,
+    chart_area: &DrawingArea<DB, Shift>,
+    bars: &[Bar],
+    o: &Histogram<'_>,
+) -> Result<(), PlotError> {
+    let several = o.series.len() > 1;
     let (bx, by) = chart_area.get_base_pixel();
     let text = |s: String, (px, py): (i32, i32), v: VPos| {
         let font = (FONT, LABEL_PX)
@@ -255,7 +273,7 @@ pub fn draw_histogram<DB: DrawingBackend>(
             .pos(Pos::new(HPos::Center, v));
         chart_area.draw(&Text::new(s, (px - bx, py - by), font))
     };
-    for b in &bars {
+    for b in bars {
         if b.count.is_finite() && b.count > 0.0 {
             let corners = [(b.x0, 0.0), (b.x1, b.count)];
             if several {
@@ -284,17 +302,6 @@ pub fn draw_histogram<DB: DrawingBackend>(
             let (px, py) = chart.backend_coord(&(0.5 * (b.x0 + b.x1), 0.0));
             text(b.label.clone(), (px, py + 6 + b.row), VPos::Top)?;
         }
-    }
-    for (k, x) in &vlines {
-        chart.draw_series(DashedLineSeries::new(
-            vec![(*x, 0.0), (*x, y_hi)],
-            8,
-            5,
-            ref_line(*k).stroke_width(2),
-        ))?;
-    }
-    if top <= 0.0 {
-        axes::no_data_note(&chart.plotting_area().strip_coord_spec())?;
     }
     Ok(())
 }

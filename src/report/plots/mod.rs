@@ -22,7 +22,9 @@
 //! - [`waterfall`]: waterfall bars in panels ([`waterfall::waterfall_panels`]);
 //! - [`sankey`]: energy-flow diagrams ([`sankey::sankey_panels`]);
 //! - [`axes`] (ticks, labels, style, time units), `geometry` (clipping, thinning) and `legend`
-//!   (legends beside the data, never on it) are shared by all.
+//!   (legends beside the data, never on it) are shared by all; `frame` (two linear axes sized
+//!   to the plotting area, the chart over them and its mesh) by [`curves`], [`mod@scatter`],
+//!   [`mod@histogram`] and the linear charts of [`xy`].
 //!
 //! Data handling is forgiving: non-finite points (and non-positive y on a log scale) are
 //! skipped and break the line there, lines are clipped to the plotting area, and a chart with
@@ -39,6 +41,7 @@ pub mod axes;
 pub mod bars;
 pub mod curves;
 pub mod day;
+mod frame;
 mod geometry;
 pub mod heatmap;
 pub mod histogram;

@@ -8,10 +8,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::PlotError;
-use super::axes::{
-    self, Axis, FONT, LABEL_PX, LEGEND_PX, X_LABEL_AREA, Y_LABEL_AREA, min_max, padded, palette,
-    tick_target,
-};
+use super::axes::{self, FONT, LABEL_PX, LEGEND_PX, min_max, padded, palette};
+use super::frame::{Frame, Scale};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// One point.
@@ -124,28 +122,9 @@ pub fn draw_scatter<DB: DrawingBackend>(
         Some((lo, hi)) => padded(lo, hi, 0.1),
         None => (0.0, 1.0),
     };
-    let (w, h) = chart_area.dim_in_pixel();
-    let x_axis = Axis::linear(
-        xr.0,
-        xr.1,
-        tick_target(w.saturating_sub(Y_LABEL_AREA + 20), 90),
-        false,
-    );
-    let y_axis = Axis::linear(
-        yr.0,
-        yr.1,
-        tick_target(h.saturating_sub(X_LABEL_AREA + 20), 45),
-        false,
-    );
-    let mut chart = ChartBuilder::on(&chart_area)
-        .margin(10)
-        .margin_right(16)
-        .x_label_area_size(X_LABEL_AREA)
-        .y_label_area_size(Y_LABEL_AREA)
-        .build_cartesian_2d(x_axis.coord(), y_axis.coord())?;
-    let xf = |v: &f64| x_axis.label(*v);
-    let yf = |v: &f64| y_axis.label(*v);
-    axes::mesh(&mut chart, o.x_label, o.y_label, &xf, &yf, true)?;
+    let mut frame = Frame::new(&chart_area, Scale::new(xr, 90), Scale::new(yr, 45), 0)?;
+    frame.mesh(o.x_label, o.y_label)?;
+    let (x_axis, chart) = (&frame.x, &mut frame.chart);
     if yr.0 < 0.0 && yr.1 > 0.0 {
         chart.draw_series(DashedLineSeries::new(
             vec![(x_axis.lo, 0.0), (x_axis.hi, 0.0)],

@@ -14,6 +14,7 @@ use super::axes::{
     self, Axis, Tk, X_LABEL_AREA, Y_LABEL_AREA, fmt_log_value, log_range, min_max, padded, palette,
     ref_line, tick_target,
 };
+use super::frame::{self, Frame};
 use super::geometry::{Rect, clip_polylines, decimate};
 use super::legend::{self, Entry, Swatch};
 use super::{PlotError, Series, YScale};
@@ -80,8 +81,73 @@ pub fn draw_xy<DB: DrawingBackend>(
         plotted
     };
     let hlines: Vec<Option<f64>> = o.hlines.iter().map(|(_, y)| ty(*y)).collect();
-    let all = || plotted.iter().flatten().flatten();
+    let (x_range, y_range) = ranges(o, &plotted, &hlines, x_log)?;
+    let entries = legend_entries(o);
+    let body = axes::title(area, o.title)?;
+    let (chart_area, legend_area) = legend::split_right(&body, &entries);
+    if let Some(l) = &legend_area {
+        legend::draw_column(l, &entries, 10)?;
+    }
 
+    let (plot_w, plot_h) = frame::plot_size(&chart_area);
+    let x_axis = if x_log {
+        log_count_axis(x_range)
+    } else {
+        Axis::linear(x_range.0, x_range.1, tick_target(plot_w, 90), o.markers)
+    };
+    let x_desc = if x_log {
+        format!("{} (log scale)", o.x_label)
+    } else {
+        o.x_label.to_string()
+    };
+    let rect = Rect::new((x_axis.lo, x_axis.hi), y_range);
+    let parts = Parts {
+        o,
+        plotted: &plotted,
+        hlines: &hlines,
+        rect,
+    };
+    if !log {
+        let y_axis = Axis::linear(y_range.0, y_range.1, tick_target(plot_h, 45), false);
+        let mut frame = Frame::of_axes(&chart_area, x_axis, y_axis, 0)?;
+        frame.mesh(&x_desc, o.y_label)?;
+        return draw_data(&mut frame.chart, &parts, &|y| y);
+    }
+    let (lo, hi) = (10f64.powf(y_range.0), 10f64.powf(y_range.1));
+    let mut chart = ChartBuilder::on(&chart_area)
+        .margin(10)
+        .margin_right(16)
+        .x_label_area_size(X_LABEL_AREA)
+        .y_label_area_size(Y_LABEL_AREA)
+        .build_cartesian_2d(x_axis.coord(), (lo..hi).log_scale())?;
+    // plotters may give a decade twice (a hair apart): its label is written once.
+    let seen = std::cell::RefCell::new(Vec::<String>::new());
+    let yf = |v: &f64| {
+        let l = fmt_log_value(*v);
+        let mut seen = seen.borrow_mut();
+        if seen.contains(&l) {
+            String::new()
+        } else {
+            seen.push(l.clone());
+            l
+        }
+    };
+    let xf = |v: &f64| x_axis.label(*v);
+    axes::mesh(&mut chart, &x_desc, o.y_label, &xf, &yf, true)?;
+    draw_data(&mut chart, &parts, &|y| 10f64.powf(y))
+}
+
+/// The x and y ranges in plot space: x over the data (padded for markers, 4 % on a log x),
+/// y as given or over the data and reference lines (5 % padding, whole decades on a log
+/// axis).
+fn ranges(
+    o: &XyPlot<'_>,
+    plotted: &[Vec<Option<(f64, f64)>>],
+    hlines: &[Option<f64>],
+    x_log: bool,
+) -> Result<((f64, f64), (f64, f64)), PlotError> {
+    let log = o.y_scale == YScale::Log10;
+    let all = || plotted.iter().flatten().flatten();
     let x_range = match min_max(all().map(|p| p.0)) {
         Some((lo, hi)) if x_log => (lo - 0.04 * (hi - lo), hi + 0.04 * (hi - lo)),
         Some((lo, hi)) if o.markers => {
@@ -123,6 +189,11 @@ pub fn draw_xy<DB: DrawingBackend>(
         }
     };
 
+    Ok((x_range, y_range))
+}
+
+/// The legend: each series' line (or marker), then the reference lines.
+fn legend_entries(o: &XyPlot<'_>) -> Vec<Entry> {
     let mut entries: Vec<Entry> = o
         .series
         .iter()
@@ -143,63 +214,7 @@ pub fn draw_xy<DB: DrawingBackend>(
             .enumerate()
             .map(|(k, (l, _))| Entry::new(l.clone(), Swatch::Dashed(ref_line(k)))),
     );
-    let body = axes::title(area, o.title)?;
-    let (chart_area, legend_area) = legend::split_right(&body, &entries);
-    if let Some(l) = &legend_area {
-        legend::draw_column(l, &entries, 10)?;
-    }
-
-    let (w, h) = chart_area.dim_in_pixel();
-    let plot_w = w.saturating_sub(Y_LABEL_AREA + 20);
-    let plot_h = h.saturating_sub(X_LABEL_AREA + 20);
-    let x_axis = if x_log {
-        log_count_axis(x_range)
-    } else {
-        Axis::linear(x_range.0, x_range.1, tick_target(plot_w, 90), o.markers)
-    };
-    let x_desc = if x_log {
-        format!("{} (log scale)", o.x_label)
-    } else {
-        o.x_label.to_string()
-    };
-    let mut builder = ChartBuilder::on(&chart_area);
-    builder
-        .margin(10)
-        .margin_right(16)
-        .x_label_area_size(X_LABEL_AREA)
-        .y_label_area_size(Y_LABEL_AREA);
-    let rect = Rect::new((x_axis.lo, x_axis.hi), y_range);
-    let xf = |v: &f64| x_axis.label(*v);
-    let parts = Parts {
-        o,
-        plotted: &plotted,
-        hlines: &hlines,
-        rect,
-    };
-    if log {
-        let (lo, hi) = (10f64.powf(y_range.0), 10f64.powf(y_range.1));
-        let mut chart = builder.build_cartesian_2d(x_axis.coord(), (lo..hi).log_scale())?;
-        // plotters may give a decade twice (a hair apart): its label is written once.
-        let seen = std::cell::RefCell::new(Vec::<String>::new());
-        let yf = |v: &f64| {
-            let l = fmt_log_value(*v);
-            let mut seen = seen.borrow_mut();
-            if seen.contains(&l) {
-                String::new()
-            } else {
-                seen.push(l.clone());
-                l
-            }
-        };
-        axes::mesh(&mut chart, &x_desc, o.y_label, &xf, &yf, true)?;
-        draw_data(&mut chart, &parts, &|y| 10f64.powf(y))
-    } else {
-        let y_axis = Axis::linear(y_range.0, y_range.1, tick_target(plot_h, 45), false);
-        let mut chart = builder.build_cartesian_2d(x_axis.coord(), y_axis.coord())?;
-        let yf = |v: &f64| y_axis.label(*v);
-        axes::mesh(&mut chart, &x_desc, o.y_label, &xf, &yf, true)?;
-        draw_data(&mut chart, &parts, &|y| y)
-    }
+    entries
 }
 
 /// A log10 x axis (in plot space, `log10(count)`) over `range` with ticks at the counts 1,
