@@ -17,6 +17,7 @@ pub mod error;
 pub mod eval;
 pub mod fleet;
 pub mod fsio;
+pub mod input;
 pub mod nonfinite;
 pub mod optim;
 pub mod params;

@@ -24,6 +24,7 @@
 
 use super::CalibError;
 use crate::error::{InputError, read_text};
+use crate::input::{CsvInput, CsvOptions};
 use crate::report::folder::{self, Contents, FolderKind};
 use crate::report::plots::{self, PointsAndCurves, Series, Size, desc};
 use crate::vehicle::Generator;
@@ -47,53 +48,30 @@ pub fn load_bench(path: &Path) -> Result<Vec<BenchPoint>, InputError> {
 
 /// Parses bench CSV text; `file` names it in errors.
 pub fn parse_bench(file: &str, text: &str) -> Result<Vec<BenchPoint>, InputError> {
-    let mut rd = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_reader(text.as_bytes());
-    let h = rd
-        .headers()
-        .map_err(|e| InputError::file(file, format!("cannot read the header line: {e}")))?
-        .clone();
-    let found = h.iter().collect::<Vec<_>>().join(",");
-    let col = |n: &str| h.iter().position(|x| x == n);
-    let need = |n: &str| {
-        col(n).ok_or_else(|| {
-            InputError::field(file, 1, n, format!("missing column (found `{found}`); expected speed_rpm, current_a, voltage_v and torque_nm or shaft_power_w"))
-        })
-    };
-    let (sc, ic, vc) = (need("speed_rpm")?, need("current_a")?, need("voltage_v")?);
-    let (tc, pc) = (col("torque_nm"), col("shaft_power_w"));
+    let mut rd = CsvInput::new(
+        file,
+        text,
+        CsvOptions {
+            comments: true,
+            flexible: false,
+        },
+    )?;
+    let expected = "expected speed_rpm, current_a, voltage_v and torque_nm or shaft_power_w";
+    let (sc, ic, vc) = (
+        rd.require("speed_rpm", expected)?,
+        rd.require("current_a", expected)?,
+        rd.require("voltage_v", expected)?,
+    );
+    let (tc, pc) = (rd.column("torque_nm"), rd.column("shaft_power_w"));
     if tc.is_none() && pc.is_none() {
-        return Err(InputError::field(
-            file,
-            1,
-            "torque_nm",
-            format!("missing column: expected torque_nm or shaft_power_w (found `{found}`)"),
-        ));
+        return Err(rd.missing("torque_nm", "expected torque_nm or shaft_power_w"));
     }
     let mut out = Vec::new();
-    for rec in rd.records() {
-        let rec = rec.map_err(|e| {
-            InputError::field(
-                file,
-                e.position().map(|p| p.line()).unwrap_or(0),
-                "(row)",
-                format!("malformed row: {e}"),
-            )
-        })?;
-        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+    for row in rd.rows() {
+        let row = row?;
+        let line = row.line;
         let num = |c: usize, field: &str, lo: f64, hi: f64, what: &str| {
-            let raw = rec.get(c).unwrap_or("");
-            match raw.parse::<f64>() {
-                Ok(x) if x.is_finite() && x >= lo && x <= hi => Ok(x),
-                _ => Err(InputError::field(
-                    file,
-                    line,
-                    field,
-                    format!("expected {what}, found `{raw}`"),
-                )),
-            }
+            row.ranged(c, field, (lo, hi), what)
         };
         let speed = num(sc, "speed_rpm", 0.0, 50_000.0, "a speed in [0, 50000] rpm")?;
         let current = num(ic, "current_a", -10.0, 2000.0, "a current in [-10, 2000] A")?;
