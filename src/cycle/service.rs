@@ -10,6 +10,7 @@
 //! and at most [`crate::cycle::MAX_DURATION_S`].
 
 use crate::error::{InputError, read_text, toml_error};
+use crate::input::{CsvInput, CsvOptions};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -217,15 +218,9 @@ fn parse_csv(file: &str, text: &str) -> Result<ServiceLoad, InputError> {
             "empty file: expected a header `time_s,power_w` and at least 2 samples",
         ));
     }
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let headers = reader
-        .headers()
-        .map_err(|e| InputError::file(file, format!("cannot read the header line: {e}")))?
-        .clone();
+    let mut reader = CsvInput::new(file, text, CsvOptions::default())?;
     let col = |name: &str| {
-        if headers.iter().filter(|h| *h == name).count() > 1 {
+        if reader.count(name) > 1 {
             return Err(InputError::field(
                 file,
                 1,
@@ -233,44 +228,14 @@ fn parse_csv(file: &str, text: &str) -> Result<ServiceLoad, InputError> {
                 "expected the column once, found it twice: keep only one",
             ));
         }
-        headers.iter().position(|h| h == name).ok_or_else(|| {
-            InputError::field(
-                file,
-                1,
-                name,
-                format!(
-                    "missing column: expected columns `time_s,power_w` (found `{}`)",
-                    headers.iter().collect::<Vec<_>>().join(",")
-                ),
-            )
-        })
+        reader.require(name, "expected columns `time_s,power_w`")
     };
     let (tc, pc) = (col("time_s")?, col("power_w")?);
     let mut samples: Vec<(f64, f64)> = Vec::new();
-    for record in reader.records() {
-        let record = record.map_err(|e| {
-            InputError::field(
-                file,
-                e.position().map(|p| p.line()).unwrap_or(0),
-                "(row)",
-                format!("malformed row: {e}"),
-            )
-        })?;
-        let line = record.position().map(|p| p.line()).unwrap_or(0);
-        let get = |c: usize, field: &str| -> Result<f64, InputError> {
-            let raw = record.get(c).unwrap_or("");
-            raw.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    InputError::field(
-                        file,
-                        line,
-                        field,
-                        format!("expected a finite number, found `{raw}`"),
-                    )
-                })
-        };
+    for row in reader.rows() {
+        let row = row?;
+        let line = row.line;
+        let get = |c: usize, field: &str| row.number(c, field);
         let t = get(tc, "time_s")?;
         let p = get(pc, "power_w")?;
         if p < 0.0 {
