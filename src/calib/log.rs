@@ -23,6 +23,7 @@ use crate::cycle::{
     DriveCycle, LogOptions, LoggedDay, MAX_DURATION_S, MAX_GRADE, MAX_SPEED_MPS, ServiceLoad,
 };
 use crate::error::{InputError, read_text};
+use crate::input::{CsvInput, CsvOptions};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -203,42 +204,29 @@ impl Log {
 
     /// Parses log text; `file` names it in errors.
     pub fn parse(name: &str, file: &str, text: &str) -> Result<Log, InputError> {
-        let mut rd = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .comment(Some(b'#'))
-            .from_reader(text.as_bytes());
-        let headers = rd
-            .headers()
-            .map_err(|e| InputError::file(file, format!("cannot read the header line: {e}")))?
-            .clone();
-        let found = headers.iter().collect::<Vec<_>>().join(",");
-        let col = |n: &str| headers.iter().position(|h| h == n);
-        let time_c = col("time_s").ok_or_else(|| {
-            InputError::field(
-                file,
-                1,
-                "time_s",
-                format!("missing column: expected `time_s` (found `{found}`)"),
-            )
-        })?;
+        let mut rd = CsvInput::new(
+            file,
+            text,
+            CsvOptions {
+                comments: true,
+                flexible: false,
+            },
+        )?;
+        let time_c = rd.require("time_s", "expected `time_s`")?;
         let (speed_c, speed_name, speed_k) = SPEEDS
             .iter()
-            .find_map(|(n, k)| col(n).map(|c| (c, *n, *k)))
+            .find_map(|(n, k)| rd.column(n).map(|c| (c, *n, *k)))
             .ok_or_else(|| {
-                InputError::field(
-                    file,
-                    1,
+                rd.missing(
                     "speed_mps",
-                    format!(
-                        "missing column: expected one of speed_mps, speed_kmh, speed_mph (found `{found}`)"
-                    ),
+                    "expected one of speed_mps, speed_kmh, speed_mph",
                 )
             })?;
-        let grade_c = col("grade");
-        let service_c = col("service_w");
+        let grade_c = rd.column("grade");
+        let service_c = rd.column("service_w");
         let chan_c: Vec<(Channel, usize)> = Channel::ALL
             .iter()
-            .filter_map(|ch| col(ch.column()).map(|c| (*ch, c)))
+            .filter_map(|ch| rd.column(ch.column()).map(|c| (*ch, c)))
             .collect();
         let mut t = Vec::new();
         let mut lines = Vec::new();
@@ -247,30 +235,14 @@ impl Log {
         let mut s = Vec::new();
         let mut chans: BTreeMap<Channel, Vec<f64>> =
             chan_c.iter().map(|(ch, _)| (*ch, Vec::new())).collect();
-        for rec in rd.records() {
-            let rec = rec.map_err(|e| {
-                InputError::field(
-                    file,
-                    e.position().map(|p| p.line()).unwrap_or(0),
-                    "(row)",
-                    format!("malformed row: {e}"),
-                )
-            })?;
-            let line = rec.position().map(|p| p.line()).unwrap_or(0);
+        for row in rd.rows() {
+            let row = row?;
+            let line = row.line;
             let num = |c: usize, field: &str, lo: f64, hi: f64, what: &str, optional: bool| {
-                let raw = rec.get(c).unwrap_or("");
-                if raw.is_empty() && optional {
+                if row.get(c).is_empty() && optional {
                     return Ok(f64::NAN);
                 }
-                match raw.parse::<f64>() {
-                    Ok(x) if x.is_finite() && x >= lo && x <= hi => Ok(x),
-                    _ => Err(InputError::field(
-                        file,
-                        line,
-                        field,
-                        format!("expected {what}, found `{raw}`"),
-                    )),
-                }
+                row.ranged(c, field, (lo, hi), what)
             };
             let ti = num(
                 time_c,
