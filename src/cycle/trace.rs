@@ -12,6 +12,7 @@
 
 use super::{DriveCycle, MAX_DURATION_S, MAX_GRADE, MAX_SPEED_MPS};
 use crate::error::InputError;
+use crate::input::{CsvInput, CsvOptions};
 
 const TIME_COLUMNS: &[&str] = &["time_s", "cycSecs"];
 const SPEED_COLUMNS: &[(&str, f64)] = &[
@@ -30,14 +31,29 @@ pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputErro
             "empty file: expected a header such as `time_s,speed_mps` and at least 2 samples",
         ));
     }
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .flexible(false)
-        .from_reader(text.as_bytes());
-    let headers = reader
-        .headers()
-        .map_err(|e| InputError::file(file, format!("cannot read the header line: {e}")))?
-        .clone();
+    let reader = CsvInput::new(file, text, CsvOptions::default())?;
+    let width = reader.headers().len();
+    let mut reader = reader.row_hint(format!("; expected {width} comma-separated fields"));
+    let c = columns(&reader)?;
+    let (times, speeds, grades) = samples(file, &mut reader, &c)?;
+    finish(name, file, times, speeds, grades)
+}
+
+/// The columns of a trace, found in its header.
+struct Columns {
+    time: usize,
+    time_name: String,
+    speed: usize,
+    speed_name: &'static str,
+    /// Metres per second per unit of the speed column.
+    speed_scale: f64,
+    grade: Option<(usize, String)>,
+}
+
+/// Finds the time, speed and grade columns; a quantity with two columns is refused.
+fn columns(reader: &CsvInput) -> Result<Columns, InputError> {
+    let file = reader.file();
+    let headers = reader.headers();
     // A column named twice, or two columns for one quantity (e.g. `speed_mps` and
     // `speed_kmh`), is an error: raps never picks one silently.
     let present =
@@ -67,14 +83,11 @@ pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputErro
     }
     let find = |names: &[&str]| headers.iter().position(|h| names.contains(&h));
     let time_col = find(TIME_COLUMNS).ok_or_else(|| {
-        InputError::field(
-            file,
-            1,
+        reader.missing(
             "time_s",
-            format!(
-                "missing column: expected a time column named one of {} (found `{}`)",
-                TIME_COLUMNS.join(", "),
-                headers.iter().collect::<Vec<_>>().join(",")
+            &format!(
+                "expected a time column named one of {}",
+                TIME_COLUMNS.join(", ")
             ),
         )
     })?;
@@ -82,41 +95,42 @@ pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputErro
         .iter()
         .find_map(|(n, s)| headers.iter().position(|h| h == *n).map(|i| (i, *n, *s)))
         .ok_or_else(|| {
-            InputError::field(
-                file,
-                1,
+            reader.missing(
                 "speed_mps",
-                format!(
-                    "missing column: expected a speed column named one of {} (found `{}`)",
-                    SPEED_COLUMNS
-                        .iter()
-                        .map(|(n, _)| *n)
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    headers.iter().collect::<Vec<_>>().join(",")
+                &format!(
+                    "expected a speed column named one of {}",
+                    speed_names.join(", ")
                 ),
             )
         })?;
     let grade_col = find(GRADE_COLUMNS);
     let time_name = headers.get(time_col).unwrap_or("time_s").to_string();
 
+    Ok(Columns {
+        time: time_col,
+        time_name,
+        speed: speed_col,
+        speed_name,
+        speed_scale,
+        grade: grade_col.map(|gc| (gc, headers.get(gc).unwrap_or("grade").to_string())),
+    })
+}
+
+/// Reads the rows: times (s), speeds (m/s) and grades, each checked.
+#[allow(clippy::type_complexity)]
+fn samples(
+    file: &str,
+    reader: &mut CsvInput,
+    c: &Columns,
+) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), InputError> {
+    let (time_col, time_name) = (c.time, &c.time_name);
+    let (speed_col, speed_name, speed_scale) = (c.speed, c.speed_name, c.speed_scale);
     let mut times = Vec::new();
     let mut speeds = Vec::new();
     let mut grades = Vec::new();
-    for record in reader.records() {
-        let record = record.map_err(|e| {
-            let line = e.position().map(|p| p.line()).unwrap_or(0);
-            InputError::field(
-                file,
-                line,
-                "(row)",
-                format!(
-                    "malformed row: {e}; expected {} comma-separated fields",
-                    headers.len()
-                ),
-            )
-        })?;
-        let line = record.position().map(|p| p.line()).unwrap_or(0);
+    for row in reader.rows() {
+        let row = row?;
+        let (line, record) = (row.line, &row.record);
         let number = |col: usize, field: &str, what: &str| -> Result<f64, InputError> {
             let raw = record.get(col).unwrap_or("");
             match raw.parse::<f64>() {
@@ -135,14 +149,14 @@ pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputErro
                 )),
             }
         };
-        let t = number(time_col, &time_name, "seconds")?;
+        let t = number(time_col, time_name, "seconds")?;
         if let Some(&prev) = times.last()
             && t <= prev
         {
             return Err(InputError::field(
                 file,
                 line,
-                &time_name,
+                time_name,
                 format!("expected time to increase, found {t} after {prev}"),
             ));
         }
@@ -172,7 +186,7 @@ pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputErro
             return Err(InputError::field(
                 file,
                 line,
-                &time_name,
+                time_name,
                 format!(
                     "expected a trace of at most {MAX_DURATION_S} s (7 days) in seconds, found {t} s after a start at {t0} s"
                 ),
@@ -180,8 +194,8 @@ pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputErro
         }
         times.push(t);
         speeds.push(v * speed_scale);
-        if let Some(gc) = grade_col {
-            let name = headers.get(gc).unwrap_or("grade");
+        if let Some((gc, name)) = &c.grade {
+            let (gc, name) = (*gc, name.as_str());
             let g = number(gc, name, "rise over run")?;
             if g.abs() > MAX_GRADE {
                 return Err(InputError::field(
@@ -196,6 +210,18 @@ pub fn parse(name: &str, file: &str, text: &str) -> Result<DriveCycle, InputErro
             grades.push(g);
         }
     }
+    Ok((times, speeds, grades))
+}
+
+/// The cycle of checked samples: at least 2, resampled to 1 s (with a notice) when they are
+/// not on a 1 s grid.
+fn finish(
+    name: &str,
+    file: &str,
+    times: Vec<f64>,
+    mut speeds: Vec<f64>,
+    mut grades: Vec<f64>,
+) -> Result<DriveCycle, InputError> {
     if speeds.len() < 2 {
         return Err(InputError::file(
             file,
