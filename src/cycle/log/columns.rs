@@ -3,11 +3,12 @@
 
 use super::clock::Clock;
 use super::raw::{CHANNELS, IGNITION, Raw, RawLog};
-use super::recognise::{Profile, TimeKind, recognise};
+use super::recognise::{Columns, Profile, TimeKind, recognise};
 use super::report::CleaningReport;
 use super::timefmt::{self, Stamp};
 use super::{LogOptions, MAX_SPEED_MPS};
 use crate::error::InputError;
+use crate::input::{CsvInput, CsvOptions};
 
 /// Elevations accepted, m (Dead Sea shore to above any road).
 pub const ELEVATION_RANGE_M: (f64, f64) = (-500.0, 9000.0);
@@ -54,15 +55,15 @@ pub(crate) fn read_csv(file: &str, text: &str, opts: &LogOptions) -> Result<RawL
             "empty file: expected a header such as `timestamp,speed_kmh` and at least 2 rows",
         ));
     }
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .flexible(true)
-        .comment(Some(b'#'))
-        .from_reader(text.as_bytes());
-    let headers = reader
-        .headers()
-        .map_err(|e| InputError::file(file, format!("cannot read the header line: {e}")))?
-        .clone();
+    let mut reader = CsvInput::new(
+        file,
+        text,
+        CsvOptions {
+            comments: true,
+            flexible: true,
+        },
+    )?;
+    let headers = reader.headers().clone();
     let names: Vec<String> = headers
         .iter()
         .map(|h| h.trim_start_matches('\u{feff}').trim().to_string())
@@ -116,12 +117,9 @@ pub(crate) fn read_csv(file: &str, text: &str, opts: &LogOptions) -> Result<RawL
         _ => 0.0,
     };
     out.undated = elapsed && opts.start_date.is_none();
-    for record in reader.records() {
-        let record = record.map_err(|e| {
-            let line = e.position().map(|p| p.line()).unwrap_or(0);
-            InputError::field(file, line, "(row)", format!("unreadable row: {e}"))
-        })?;
-        let line = record.position().map(|p| p.line()).unwrap_or(0);
+    for row in reader.rows() {
+        let row = row?;
+        let (line, record) = (row.line, &row.record);
         out.report.rows_read += 1;
         if record.len() != headers.len() {
             out.report.rows_malformed += 1;
@@ -132,36 +130,9 @@ pub(crate) fn read_csv(file: &str, text: &str, opts: &LogOptions) -> Result<RawL
         // Time.
         let (tc, tname, _) = &cols.time;
         let raw_t = field(*tc);
-        let stamp: Option<Stamp> = match number(raw_t) {
-            Ok(None) => None,
-            Ok(Some(v)) => {
-                let scale = *epoch_scale.get_or_insert(if v >= 1e11 { 1e-3 } else { 1.0 });
-                let t = v * scale;
-                if !elapsed {
-                    timefmt::in_range(t, raw_t).map_err(|m| err(tname, m.0))?;
-                } else if !(0.0..=crate::cycle::log::MAX_LOG_SPAN_S).contains(&t) {
-                    return Err(err(
-                        tname,
-                        format!(
-                            "expected elapsed seconds in [0, {}], found `{raw_t}`",
-                            crate::cycle::log::MAX_LOG_SPAN_S
-                        ),
-                    ));
-                }
-                Some(Stamp {
-                    t_s: t + elapsed_start,
-                    offset_s: None,
-                    naive: elapsed,
-                })
-            }
-            Err(_) if epoch_scale.is_some() && cols.time.2 != TimeKind::Auto => {
-                return Err(err(
-                    tname,
-                    format!("expected epoch seconds as a number, found `{raw_t}`"),
-                ));
-            }
-            Err(_) => Some(timefmt::parse_iso(raw_t).map_err(|m| err(tname, m.0))?),
-        };
+        let stamp = read_stamp(raw_t, &cols.time.2, &mut epoch_scale, elapsed_start, &|m| {
+            err(tname, m)
+        })?;
         // Speed.
         let mut speed = f64::NAN;
         let mut missing = stamp.is_none();
@@ -225,47 +196,7 @@ pub(crate) fn read_csv(file: &str, text: &str, opts: &LogOptions) -> Result<RawL
             continue;
         }
         // Elevation and channels: missing values are interpolated later (counted there).
-        let mut elevation = f64::NAN;
-        if let Some((ec, ename, scale)) = &cols.elevation
-            && let Some(v) = number(field(*ec)).map_err(|m| err(ename, m))?
-        {
-            let m = v * scale;
-            if !(ELEVATION_RANGE_M.0..=ELEVATION_RANGE_M.1).contains(&m) {
-                return Err(err(
-                    ename,
-                    format!(
-                        "expected an elevation in [{}, {}] m, found {v}",
-                        ELEVATION_RANGE_M.0, ELEVATION_RANGE_M.1
-                    ),
-                ));
-            }
-            elevation = m;
-        }
-        let mut channels = [f64::NAN; CHANNELS.len()];
-        for (ci, cname, ch, scale) in &cols.channels {
-            let value = if *ch == IGNITION {
-                state(field(*ci))
-            } else {
-                number(field(*ci))
-            };
-            if let Some(v) = value.map_err(|m| err(cname, m))? {
-                let x = v * scale;
-                let d = &CHANNELS[*ch];
-                if !(d.min..=d.max).contains(&x) {
-                    return Err(err(
-                        cname,
-                        format!(
-                            "expected {} in [{}, {}] {}, found {v}",
-                            d.name,
-                            d.min / scale,
-                            d.max / scale,
-                            d.unit
-                        ),
-                    ));
-                }
-                channels[*ch] = x;
-            }
-        }
+        let (elevation, channels) = read_extras(record, &cols, &err)?;
         let Some(stamp) = stamp else {
             continue;
         };
@@ -283,4 +214,96 @@ pub(crate) fn read_csv(file: &str, text: &str, opts: &LogOptions) -> Result<RawL
         });
     }
     Ok(out)
+}
+
+/// A row's time stamp from its time field `raw_t`, or `None` when empty: a number is epoch
+/// seconds (milliseconds from 1e11 on, the scale fixed by the first number) or elapsed
+/// seconds from `elapsed_start`, anything else ISO 8601. `err` says what is wrong with the
+/// time field.
+fn read_stamp(
+    raw_t: &str,
+    kind: &TimeKind,
+    epoch_scale: &mut Option<f64>,
+    elapsed_start: f64,
+    err: &dyn Fn(String) -> InputError,
+) -> Result<Option<Stamp>, InputError> {
+    let elapsed = matches!(kind, TimeKind::Elapsed(_));
+    Ok(match number(raw_t) {
+        Ok(None) => None,
+        Ok(Some(v)) => {
+            let scale = *epoch_scale.get_or_insert(if v >= 1e11 { 1e-3 } else { 1.0 });
+            let t = v * scale;
+            if !elapsed {
+                timefmt::in_range(t, raw_t).map_err(|m| err(m.0))?;
+            } else if !(0.0..=crate::cycle::log::MAX_LOG_SPAN_S).contains(&t) {
+                return Err(err(format!(
+                    "expected elapsed seconds in [0, {}], found `{raw_t}`",
+                    crate::cycle::log::MAX_LOG_SPAN_S
+                )));
+            }
+            Some(Stamp {
+                t_s: t + elapsed_start,
+                offset_s: None,
+                naive: elapsed,
+            })
+        }
+        Err(_) if epoch_scale.is_some() && *kind != TimeKind::Auto => {
+            return Err(err(format!(
+                "expected epoch seconds as a number, found `{raw_t}`"
+            )));
+        }
+        Err(_) => Some(timefmt::parse_iso(raw_t).map_err(|m| err(m.0))?),
+    })
+}
+
+/// A row's elevation (m, NaN when missing) and channel values (NaN when missing), each
+/// checked against its range; `err(field, what)` names the row's line.
+fn read_extras(
+    record: &csv::StringRecord,
+    cols: &Columns,
+    err: &dyn Fn(&str, String) -> InputError,
+) -> Result<(f64, [f64; CHANNELS.len()]), InputError> {
+    let field = |i: usize| record.get(i).unwrap_or("");
+    let mut elevation = f64::NAN;
+    if let Some((ec, ename, scale)) = &cols.elevation
+        && let Some(v) = number(field(*ec)).map_err(|m| err(ename, m))?
+    {
+        let m = v * scale;
+        if !(ELEVATION_RANGE_M.0..=ELEVATION_RANGE_M.1).contains(&m) {
+            return Err(err(
+                ename,
+                format!(
+                    "expected an elevation in [{}, {}] m, found {v}",
+                    ELEVATION_RANGE_M.0, ELEVATION_RANGE_M.1
+                ),
+            ));
+        }
+        elevation = m;
+    }
+    let mut channels = [f64::NAN; CHANNELS.len()];
+    for (ci, cname, ch, scale) in &cols.channels {
+        let value = if *ch == IGNITION {
+            state(field(*ci))
+        } else {
+            number(field(*ci))
+        };
+        if let Some(v) = value.map_err(|m| err(cname, m))? {
+            let x = v * scale;
+            let d = &CHANNELS[*ch];
+            if !(d.min..=d.max).contains(&x) {
+                return Err(err(
+                    cname,
+                    format!(
+                        "expected {} in [{}, {}] {}, found {v}",
+                        d.name,
+                        d.min / scale,
+                        d.max / scale,
+                        d.unit
+                    ),
+                ));
+            }
+            channels[*ch] = x;
+        }
+    }
+    Ok((elevation, channels))
 }
