@@ -139,10 +139,6 @@ pub fn parse(file: &str, text: &str, base: Option<&Path>) -> Result<DriveCycle, 
     })
 }
 
-fn line_of(text: &str, offset: usize) -> u64 {
-    text[..offset.min(text.len())].matches('\n').count() as u64 + 1
-}
-
 #[allow(clippy::too_many_arguments)]
 fn expand(
     file: &str,
@@ -162,7 +158,7 @@ fn expand(
         ));
     }
     for seg in segments {
-        let line = line_of(text, seg.span().start);
+        let line = crate::input::line_at(text, seg.span().start);
         let s = seg.get_ref();
         let repeat = s.repeat.unwrap_or(1);
         // Every repetition adds at least one sample, so more than a day's samples is refused

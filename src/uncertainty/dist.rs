@@ -197,24 +197,9 @@ struct Raw {
     sd: Option<f64>,
 }
 
+/// Line of `key = …` inside the `i`-th `[[parameter]]` block (or of the header).
 fn line_of(text: &str, i: usize, key: Option<&str>) -> u64 {
-    let mut block = None;
-    let mut header = 1;
-    for (n, l) in text.lines().enumerate() {
-        let t = l.trim();
-        if t.starts_with("[[parameter]]") {
-            block = Some(block.map_or(0, |b| b + 1));
-            if block == Some(i) {
-                header = n as u64 + 1;
-            }
-        } else if block == Some(i)
-            && let Some(k) = key
-            && t.split('=').next().map(str::trim) == Some(k)
-        {
-            return n as u64 + 1;
-        }
-    }
-    header
+    crate::input::entry_line(text, "parameter", i, key)
 }
 
 /// Reads a distribution file; nominal values come from `base`.
