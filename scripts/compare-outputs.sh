@@ -3,7 +3,8 @@
 # binaries (or two git revisions, each built in a temporary worktree) and compares every file
 # they write, byte for byte — sweep CSVs and summaries, simulate --json, the case-study
 # report (Markdown, HTML, SVG figures, CSV, JSON), a fleet run's report, a sharded fleet
-# sweep and its merge, and an uncertainty report.
+# sweep and its merge, an uncertainty report, `fleet ingest` of a CSV log and a GPX track,
+# a generator fit, a validation report and a calibration.
 #
 #   scripts/compare-outputs.sh BIN_A BIN_B [OUT]       two built binaries
 #   scripts/compare-outputs.sh --rev REV_A REV_B [OUT] two revisions (REV_B may be `.`,
@@ -77,6 +78,15 @@ run_side() { # BIN DIR
         "$raps" fleet merge --out fleet-merged.csv fleet0.csv fleet1.csv >> "$log" 2>&1
         "$raps" uncertainty --distributions "$repo/tests/data/calib/distributions.toml" --cycle nycc \
             --scenarios 64 --grid-step 0.1 --backend cpu --out uncertainty >> "$log" 2>&1
+        "$raps" fleet ingest "$repo/fleets/example/van01_telematics.csv" --out ingest >> "$log" 2>&1
+        "$raps" fleet ingest "$repo/fleets/example/van02_track.gpx" --out ingest-gpx >> "$log" 2>&1
+        "$raps" fit-generator "$repo/tests/data/calib/bench.csv" --out gen --vehicle-out van.toml >> "$log" 2>&1
+        "$raps" validate "$repo/tests/data/calib/log.csv" --vehicle van.toml \
+            --design EV12_8DA_A:2:0.70:0.80 --out val > validate.txt 2>> "$log"
+        "$raps" validate "$repo/tests/data/calib/log.csv" --vehicle van.toml --json > validate.json 2>> "$log"
+        "$raps" calibrate --observations "$repo/tests/data/calib/observations.toml" --vehicle van.toml \
+            --fit vehicle.engine.resist_torque_nm=5..60 --fit vehicle.engine.willans_e=0.25..0.45 \
+            --backend cpu --out calibrated.toml --json-out calibrated.json >> "$log" 2>&1
     ); then
         echo "a command failed with $raps; its output is in $log:" >&2
         tail -5 "$log" >&2
@@ -93,12 +103,12 @@ if [[ ${1:-} != --compare ]]; then
 fi
 
 # What carries wall time, not results: durations ("14.0 s", "in 1.5 s"), rates
-# ("8.525e7 design-steps/s") and the JSON fields that hold seconds are replaced by `N`
+# ("8.525e7 design-steps/s", "70.0 M design-steps/s") and the JSON fields that hold seconds are replaced by `N`
 # on both sides before comparing; everything else must match byte for byte.
 normalise() {
     sed -E \
         -e 's/[0-9]+(\.[0-9]+)? s([^A-Za-z]|$)/N s\2/g' \
-        -e 's/[0-9.]+(e[0-9+-]+)? design-(steps|days)\/s/N design-\2\/s/g' \
+        -e 's/[0-9.]+(e[0-9+-]+)?( [kMGT])? design-(steps|days)\/s/N design-\3\/s/g' \
         -e 's/"(elapsed_s|eval_seconds|seconds[a-z_]*)": [0-9.eE+-]+/"\1": N/g' "$1"
 }
 report="$OUT/diff.txt"
