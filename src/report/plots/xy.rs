@@ -137,6 +137,9 @@ pub fn draw_xy<DB: DrawingBackend>(
     draw_data(&mut chart, &parts, &|y| 10f64.powf(y))
 }
 
+/// A range `(lo, hi)` on one axis.
+type Span = (f64, f64);
+
 /// The x and y ranges in plot space: x over the data (padded for markers, 4 % on a log x),
 /// y as given or over the data and reference lines (5 % padding, whole decades on a log
 /// axis).
@@ -145,7 +148,7 @@ fn ranges(
     plotted: &[Vec<Option<(f64, f64)>>],
     hlines: &[Option<f64>],
     x_log: bool,
-) -> Result<((f64, f64), (f64, f64)), PlotError> {
+) -> Result<(Span, Span), PlotError> {
     let log = o.y_scale == YScale::Log10;
     let all = || plotted.iter().flatten().flatten();
     let x_range = match min_max(all().map(|p| p.0)) {
