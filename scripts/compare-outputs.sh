@@ -23,12 +23,13 @@ build_rev() { # REV DIR → path of the built binary
     local rev=$1 dir=$2
     if [[ $rev == . ]]; then
         cargo build --release -q >&2
-        echo "$PWD/target/release/raps"
+        echo "${CARGO_TARGET_DIR:-$PWD/target}/release/raps"
         return
     fi
     git worktree add -q --detach "$dir/src" "$rev" >&2
     # Reuse this checkout's compiled dependencies where there are any.
-    [[ -d target/release ]] && mkdir -p "$dir/target" && cp -a target/release "$dir/target/" 2>/dev/null || true
+    local own=${CARGO_TARGET_DIR:-target}
+    [[ -d $own/release ]] && mkdir -p "$dir/target" && cp -a "$own/release" "$dir/target/" 2>/dev/null || true
     (cd "$dir/src" && CARGO_TARGET_DIR="$dir/target" cargo build --release -q >&2)
     echo "$dir/target/release/raps"
 }
