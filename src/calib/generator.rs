@@ -24,6 +24,8 @@
 
 use super::CalibError;
 use crate::error::{InputError, read_text};
+use crate::input::{CsvInput, CsvOptions};
+use crate::report::folder::{self, Contents, FolderKind};
 use crate::report::plots::{self, PointsAndCurves, Series, Size, desc};
 use crate::vehicle::Generator;
 use serde::Serialize;
@@ -46,53 +48,30 @@ pub fn load_bench(path: &Path) -> Result<Vec<BenchPoint>, InputError> {
 
 /// Parses bench CSV text; `file` names it in errors.
 pub fn parse_bench(file: &str, text: &str) -> Result<Vec<BenchPoint>, InputError> {
-    let mut rd = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_reader(text.as_bytes());
-    let h = rd
-        .headers()
-        .map_err(|e| InputError::file(file, format!("cannot read the header line: {e}")))?
-        .clone();
-    let found = h.iter().collect::<Vec<_>>().join(",");
-    let col = |n: &str| h.iter().position(|x| x == n);
-    let need = |n: &str| {
-        col(n).ok_or_else(|| {
-            InputError::field(file, 1, n, format!("missing column (found `{found}`); expected speed_rpm, current_a, voltage_v and torque_nm or shaft_power_w"))
-        })
-    };
-    let (sc, ic, vc) = (need("speed_rpm")?, need("current_a")?, need("voltage_v")?);
-    let (tc, pc) = (col("torque_nm"), col("shaft_power_w"));
+    let mut rd = CsvInput::new(
+        file,
+        text,
+        CsvOptions {
+            comments: true,
+            flexible: false,
+        },
+    )?;
+    let expected = "expected speed_rpm, current_a, voltage_v and torque_nm or shaft_power_w";
+    let (sc, ic, vc) = (
+        rd.require("speed_rpm", expected)?,
+        rd.require("current_a", expected)?,
+        rd.require("voltage_v", expected)?,
+    );
+    let (tc, pc) = (rd.column("torque_nm"), rd.column("shaft_power_w"));
     if tc.is_none() && pc.is_none() {
-        return Err(InputError::field(
-            file,
-            1,
-            "torque_nm",
-            format!("missing column: expected torque_nm or shaft_power_w (found `{found}`)"),
-        ));
+        return Err(rd.missing("torque_nm", "expected torque_nm or shaft_power_w"));
     }
     let mut out = Vec::new();
-    for rec in rd.records() {
-        let rec = rec.map_err(|e| {
-            InputError::field(
-                file,
-                e.position().map(|p| p.line()).unwrap_or(0),
-                "(row)",
-                format!("malformed row: {e}"),
-            )
-        })?;
-        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+    for row in rd.rows() {
+        let row = row?;
+        let line = row.line;
         let num = |c: usize, field: &str, lo: f64, hi: f64, what: &str| {
-            let raw = rec.get(c).unwrap_or("");
-            match raw.parse::<f64>() {
-                Ok(x) if x.is_finite() && x >= lo && x <= hi => Ok(x),
-                _ => Err(InputError::field(
-                    file,
-                    line,
-                    field,
-                    format!("expected {what}, found `{raw}`"),
-                )),
-            }
+            row.ranged(c, field, (lo, hi), what)
         };
         let speed = num(sc, "speed_rpm", 0.0, 50_000.0, "a speed in [0, 50000] rpm")?;
         let current = num(ic, "current_a", -10.0, 2000.0, "a current in [-10, 2000] A")?;
@@ -472,6 +451,30 @@ pub fn plots(points: &[BenchPoint], fit: &GeneratorFit) -> Result<(String, Strin
         Size::new(900, 420),
     )?;
     Ok((current, efficiency))
+}
+
+/// The generator-fit folder (`fit-generator --out`).
+pub const FOLDER: FolderKind = FolderKind::marked("generator-fit", "the generator-fit report");
+
+/// Writes the fit's folder `out` ([`folder::write`]): `generator.toml` (the drop-in section
+/// under `header`), `fit.json`, and the two figures of [`plots`] in `figures/`.
+pub fn write_report(
+    out: &Path,
+    points: &[BenchPoint],
+    fit: &GeneratorFit,
+    header: &[String],
+) -> Result<(), CalibError> {
+    FOLDER.check(out)?;
+    let toml_text = generator_toml(&fit.generator, header)?;
+    let (current, efficiency) = plots(points, fit)?;
+    let json = serde_json::to_string_pretty(fit).map_err(|e| CalibError::Problem(e.to_string()))?;
+    let contents = Contents::new()
+        .file("generator.toml", toml_text)
+        .file("fit.json", json)
+        .file("figures/max_current.svg", current)
+        .file("figures/efficiency.svg", efficiency);
+    folder::write(out, &FOLDER, contents)?;
+    Ok(())
 }
 
 #[cfg(test)]
