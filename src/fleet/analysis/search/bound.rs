@@ -1,19 +1,28 @@
 //! The certified search's bounds, in one place: for every vehicle, generator option and
 //! (bank, count) unit of the fleet grid, a floor under the mean J of every design of that
-//! unit, and the unit's capex, both known before any design of it is simulated.
+//! unit that is feasible on the vehicle's stated share of days, and the unit's capex, both
+//! known before any design of it is simulated.
 //!
 //! **The bound.** J = (design-only cost: the initial cost, eq. 4-7) + (running costs: fuel,
 //! plug-in electricity, battery replacements). [`cost_floor`] is the one function that turns
-//! a fuel floor and the design-only cost into a J floor; it goes through [`econ::costs`] with
-//! no plug-in energy and no replacement, so it stays a floor for any objective that does not
-//! fall when fuel, plug-in energy or replacements rise (the thesis' J, and a discounted one).
-//! The fuel floor is [`crate::sim::floor::fuel_floor_l`] at the unit's total mass (bank,
-//! count and generator fix the mass; the thresholds do not enter it). A saving ceiling is
-//! then `conventional cost − J floor` ([`saving_ceiling`]).
+//! a day's usage floor and the design-only cost into a J floor; it goes through
+//! [`econ::costs`] with no replacement, restart or payload, so it stays a floor for any
+//! objective that does not fall when fuel, plug-in energy or replacements rise (the thesis'
+//! J, and a discounted one). Each day gives two floors at the unit's total mass and pack
+//! (bank, count and generator fix both; the thresholds enter neither):
 //!
-//! Each day's floor is added in day order, as the fleet's sums add the days' J, and rounded
-//! addition is monotone, so a vehicle's mean-J floor is ≤ the mean J of each of the unit's
-//! designs exactly.
+//! - `lo`, any day: [`crate::sim::floor::fuel_floor_l`] and no plug-in energy;
+//! - `hi`, a day the design is feasible on: the lower of J at the two usage points of
+//!   [`crate::sim::floor::feasible_usage_floors`] (the energy balance; J is affine in the
+//!   day's fuel and plug-in energy, so the lower of the two is a floor), less a relative
+//!   [`J_MARGIN`] for the rounding of the balance, and never below `lo`.
+//!
+//! A vehicle's mean-J floor adds `hi` over its days, in day order as the fleet's sums add the
+//! days' J (rounded addition is monotone), less the largest `hi − lo` of as many days as the
+//! feasible share lets a feasible design fail ([`infeasible_days_allowed`]; none at share 1).
+//! Designs that are not feasible on the share never need the floor: the optimum, the
+//! frontier's candidates and the standard's savings are all share-feasible designs. A saving
+//! ceiling is then `conventional cost − J floor` ([`saving_ceiling`]).
 
 use crate::econ::{self, Economics};
 use crate::fleet::Fleet;
@@ -23,12 +32,18 @@ use crate::fleet::designs::{DesignSet, FleetDesigns};
 use crate::fleet::survey::Survey;
 use crate::progress::Progress;
 use crate::sim::Case;
-use crate::sim::floor::fuel_floor_l;
+use crate::sim::floor::{acceptance_ceiling_w, day_floor, feasible_usage_floors, fuel_floor_l};
 use rayon::prelude::*;
 
-/// The J floor of a design whose day burns at least `fuel_floor_l_per_day` and whose
-/// design-only cost is `initial_money` (see the module documentation), $.
-pub fn cost_floor(econ: &Economics, fuel_floor_l_per_day: f64, initial_money: f64) -> f64 {
+/// The J floor of a design whose day burns at least `fuel_l_per_day`, takes at least
+/// `plug_in_kwh_per_day` overnight and whose design-only cost is `initial_money` (see the
+/// module documentation), $.
+pub fn cost_floor(
+    econ: &Economics,
+    fuel_l_per_day: f64,
+    plug_in_kwh_per_day: f64,
+    initial_money: f64,
+) -> f64 {
     // No replacement pack: the floor leaves out what only adds cost.
     let packs = econ::Packs {
         pack: 0.0,
@@ -37,10 +52,11 @@ pub fn cost_floor(econ: &Economics, fuel_floor_l_per_day: f64, initial_money: f6
             replacements: 0,
         },
     };
-    // No plug-in energy, restart, payload or degradation either: each only adds cost (their
-    // prices are ≥ 0), so J stays above the floor.
+    // No restart, payload or degradation either: each only adds cost (their prices are
+    // ≥ 0), so J stays above the floor.
     let usage = econ::Usage {
-        fuel_l_per_day: fuel_floor_l_per_day,
+        fuel_l_per_day,
+        plug_in_kwh_per_day,
         ..econ::Usage::default()
     };
     econ::costs(
@@ -51,6 +67,19 @@ pub fn cost_floor(econ: &Economics, fuel_floor_l_per_day: f64, initial_money: f6
         true,
     )
     .objective
+}
+
+/// Relative margin taken off a day's energy-balance J floor: above the rounding of J's own
+/// sums and of [`econ::costs`] on the floor's usage (a few ε each).
+pub const J_MARGIN: f64 = 1e-9;
+
+/// The days of `days` a design may be infeasible on and still count as feasible on `share`
+/// of them ([`super::super::vehicle::Sums::feasible`]'s own comparison).
+pub fn infeasible_days_allowed(days: u64, share: f64) -> u64 {
+    (0..=days)
+        .rev()
+        .find(|&k| (days - k) as f64 >= share * days as f64 * (1.0 - 1e-12))
+        .unwrap_or(0)
 }
 
 /// The saving ceiling of a design whose mean J is at least `cost_floor_money`, for a vehicle
@@ -114,24 +143,60 @@ impl VehicleBounds {
     }
 }
 
-/// One case's (J floor, capex) per unit, with its vehicle and generator option.
-type Row = (usize, usize, Vec<(f64, f64)>);
+/// One case's (lo, hi, capex) per unit, with its vehicle and generator option.
+type Row = (usize, usize, Vec<(f64, f64, f64)>);
 
-/// The bounds of every vehicle (one pass over the days, no design simulated).
+/// The (lo, hi) J floors of one day for a unit with this design model (module
+/// documentation), $.
+pub fn day_floors(case: &Case, design: &crate::design::Design) -> (f64, f64, f64) {
+    let econ = &case.params.economics;
+    let m = case.design_model(design);
+    let initial = case.initial_cost(design);
+    let floor = day_floor(case, m.mass_kg, acceptance_ceiling_w(case, &m));
+    debug_assert_eq!(floor.fuel_l, fuel_floor_l(case, m.mass_kg));
+    let lo = cost_floor(econ, floor.fuel_l, 0.0, initial);
+    let hi = match feasible_usage_floors(case, &floor, &m) {
+        Some(points) => {
+            let j = points
+                .iter()
+                .map(|p| cost_floor(econ, p.fuel_l, p.plug_in_kwh, initial))
+                .fold(f64::INFINITY, f64::min);
+            let j = if j > 0.0 { j * (1.0 - J_MARGIN) } else { j };
+            if j > lo { j } else { lo }
+        }
+        None => lo,
+    };
+    (lo, hi, initial)
+}
+
+/// The bounds of every vehicle (one pass over the days, no design simulated), for designs
+/// feasible on `share` of their vehicle's days.
 pub fn bounds(
     fleet: &Fleet,
     designs: &FleetDesigns,
     survey: &Survey,
     units: &[Unit],
+    share: f64,
     progress: &mut dyn Progress,
 ) -> Result<Vec<VehicleBounds>, FleetError> {
     let has = |v: usize, u: &Unit| designs.local_of(v, u.first).is_some();
+    let allowed: Vec<u64> = survey
+        .vehicles
+        .iter()
+        .map(|s| infeasible_days_allowed(s.days, share))
+        .collect();
     let mut sums: Vec<Vec<Vec<f64>>> = fleet
         .vehicles
         .iter()
         .map(|fv| vec![vec![0.0; units.len()]; fv.generators.len()])
         .collect();
     let mut capex: Vec<Vec<Vec<f64>>> = sums.clone();
+    // Per vehicle, option and unit, the days' hi − lo (only where days may be infeasible).
+    let mut gaps: Vec<Vec<Vec<Vec<f64>>>> = fleet
+        .vehicles
+        .iter()
+        .map(|fv| vec![vec![Vec::new(); units.len()]; fv.generators.len()])
+        .collect();
     progress.stage(
         "cost floors of every (bank, count) on every day",
         Some(survey.days),
@@ -161,18 +226,13 @@ pub fn bounds(
                 let d = &batch[k];
                 let v = d.info.vehicle;
                 let case: Case = cases::case(fleet, d, g)?;
-                let econ = &case.params.economics;
                 let row = units
                     .iter()
                     .map(|u| {
                         if !has(v, u) {
-                            return (f64::INFINITY, f64::INFINITY);
+                            return (f64::INFINITY, f64::INFINITY, f64::INFINITY);
                         }
-                        let design = designs.grid.design(u.first);
-                        let m = case.design_model(&design);
-                        let initial = case.initial_cost(&design);
-                        let fuel = fuel_floor_l(&case, m.mass_kg);
-                        (cost_floor(econ, fuel, initial), initial)
+                        day_floors(&case, &designs.grid.design(u.first))
                     })
                     .collect();
                 Ok((v, g, row))
@@ -180,9 +240,12 @@ pub fn bounds(
             .collect::<Result<_, FleetError>>()?;
         // Days in order, each day's options in order: the sums add days as the fleet's do.
         for (v, g, row) in rows {
-            for (u, (f, c)) in row.into_iter().enumerate() {
-                sums[v][g][u] += f;
+            for (u, (lo, hi, c)) in row.into_iter().enumerate() {
+                sums[v][g][u] += hi;
                 capex[v][g][u] = c;
+                if allowed[v] > 0 {
+                    gaps[v][g][u].push(hi - lo);
+                }
             }
         }
         progress.advance(batch.len() as u64);
@@ -190,13 +253,31 @@ pub fn bounds(
     Ok(sums
         .into_iter()
         .zip(capex)
+        .zip(gaps)
         .enumerate()
-        .map(|(v, (floor, capex))| {
+        .map(|(v, ((floor, capex), gaps))| {
             let n = survey.vehicles[v].days.max(1) as f64;
+            let k = allowed[v] as usize;
             VehicleBounds {
                 floor: floor
                     .into_iter()
-                    .map(|f| f.into_iter().map(|x| x / n).collect())
+                    .zip(gaps)
+                    .map(|(f, gaps)| {
+                        f.into_iter()
+                            .zip(gaps)
+                            .map(|(x, mut gap)| {
+                                if k == 0 || !x.is_finite() {
+                                    return x / n;
+                                }
+                                // The k days a share-feasible design may fail, at their
+                                // widest: lo there, less a margin for the order of the sum.
+                                gap.sort_by(|a, b| b.total_cmp(a));
+                                let less: f64 = gap.iter().take(k).sum();
+                                let y = x - less;
+                                (y - J_MARGIN * (x.abs() + less.abs())) / n
+                            })
+                            .collect()
+                    })
                     .collect(),
                 capex,
             }

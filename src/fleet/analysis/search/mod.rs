@@ -5,23 +5,28 @@
 //! certified fleet search", states what it rests on.
 //!
 //! 1. **Floors** ([`bound`]): per vehicle, generator option and (bank, count) unit, a floor
-//!    under the mean J of every design of the unit, and its capex; no design is simulated.
-//! 2. **Coarse pass:** on every vehicle, every unit's designs on a coarse threshold lattice
-//!    (every [`COARSE`]-th SOC_low and SOC_high): exact incumbents.
-//! 3. **Fine pass:** every remaining design of each unit that a vehicle cannot rule out: a
-//!    unit is ruled out for the optimum when its J floor is above the vehicle's best feasible
-//!    J found, and for the frontier when its saving ceiling is ≤ the saving of an evaluated
-//!    candidate with a smaller capex than any of the unit's (so none of its designs saves more
-//!    than every cheaper design).
-//! 4. **Standard passes:** a pack's fleet-saving ceiling adds, in vehicle order, the exact
-//!    saving where it is evaluated and the unit's saving ceiling where not; every pack whose
-//!    ceiling reaches the best fully evaluated pack's saving is evaluated on the vehicles it
-//!    lacks, until none is left. The standard's own unit is then completed on every vehicle
-//!    (its threshold landscape).
+//!    under the mean J of every share-feasible design of the unit (the fuel floor and the
+//!    day's energy balance), and its capex; no design is simulated.
+//! 2. **Coarse rounds:** the coarse threshold lattice (every [`COARSE`]-th SOC_low and
+//!    SOC_high) of the units the bounds keep, in [`ROUNDS`]: each vehicle's lowest-floor
+//!    unit first, then the next two, four, eight and sixteen, then every unit still kept. A unit is ruled out for
+//!    the optimum when its J floor is above the vehicle's best feasible J found, and for the
+//!    frontier when its saving ceiling is ≤ 0 or ≤ the saving of an evaluated candidate with
+//!    a smaller capex than any of the unit's (so none of its designs saves more than every
+//!    cheaper design); as designs are evaluated, the best J falls and the cheaper savings
+//!    rise, so a unit once ruled out stays out.
+//! 3. **Fine rounds:** every remaining design of the units still kept, in the same rounds.
+//! 4. **Standard rounds:** a pack's fleet-saving ceiling adds, in vehicle order, the exact
+//!    saving where it is evaluated and the unit's saving ceiling where not; the packs whose
+//!    ceiling reaches the best fully evaluated pack's saving are evaluated on the vehicles
+//!    they lack, highest ceiling first ([`STANDARD_FIRST`], four times more each round), until
+//!    none is left. The standard's own unit is then completed on every vehicle (its threshold
+//!    landscape).
 //!
 //! The results are then judged by the same code as the exhaustive pass
 //! ([`super::acc::Finalise`]) over the evaluated designs, in the same order, so ties break the
-//! same way; every design left out is strictly worse for what it was left out of.
+//! same way; every design left out is strictly worse for what it was left out of. Which
+//! designs the rounds evaluate first changes only the work, never the result.
 
 pub mod bound;
 pub mod subset;
@@ -93,6 +98,15 @@ impl Certificate {
 
 /// Every-th SOC_low and SOC_high of the coarse lattice.
 pub const COARSE: i64 = 4;
+
+/// Units per vehicle evaluated in each round of the lattice and of the refinement, lowest
+/// J floor first (the last round takes every unit still kept): the early rounds' incumbents
+/// let the bounds rule out more units before they are evaluated at all.
+pub const ROUNDS: [usize; 6] = [1, 2, 4, 8, 16, usize::MAX];
+
+/// Packs evaluated on every vehicle in the first round of the standard's search (4× more
+/// each round after), highest fleet-saving ceiling first.
+pub const STANDARD_FIRST: usize = 4;
 
 /// Evaluates a design set over the fleet's days, giving the outcomes to a consumer.
 pub type Pass<'p> = dyn FnMut(
@@ -199,6 +213,62 @@ impl Run<'_, '_> {
             .collect()
     }
 
+    /// Per vehicle and unit: whether the bounds keep the unit, given the designs evaluated
+    /// so far: its J floor is not above the vehicle's best feasible J, or its saving
+    /// ceiling is above 0 and above the saving of every evaluated candidate with a smaller
+    /// capex (docs/model.md, "Bounds for the certified fleet search").
+    fn wanted(&self, units: &[Unit], b: &[VehicleBounds], share: f64) -> Vec<Vec<bool>> {
+        let mut wanted = vec![vec![false; units.len()]; self.fleet.vehicles.len()];
+        for (v, want) in wanted.iter_mut().enumerate() {
+            let s = &self.survey.vehicles[v];
+            if s.days == 0 {
+                continue;
+            }
+            let conv = s.conventional_cost_money();
+            let mut best = f64::INFINITY;
+            let mut cands: Vec<(f64, f64)> = Vec::new();
+            for sums in self.evaluated[v].values() {
+                for x in sums {
+                    let sc = x.score(s.days, share);
+                    if sc.feasible {
+                        best = best.min(sc.cost);
+                    }
+                }
+                let (gb, sc) = pack_best(sums, s.days, share);
+                if sc.feasible && conv - sc.cost > 0.0 {
+                    cands.push((sums[gb].initial_money, conv - sums[gb].mean_cost()));
+                }
+            }
+            cands.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut prefix = Vec::with_capacity(cands.len());
+            let mut top = f64::NEG_INFINITY;
+            for c in &cands {
+                top = top.max(c.1);
+                prefix.push(top);
+            }
+            // The most any evaluated candidate cheaper than `capex` saves.
+            let cheaper = |capex: f64| {
+                let k = cands.partition_point(|c| c.0 < capex);
+                if k == 0 {
+                    f64::NEG_INFINITY
+                } else {
+                    prefix[k - 1]
+                }
+            };
+            for (k, w) in want.iter_mut().enumerate() {
+                let floor = b[v].min_floor(k);
+                if !floor.is_finite() {
+                    continue;
+                }
+                let top = saving_ceiling(conv, floor);
+                let for_best = floor <= best;
+                let for_frontier = top > 0.0 && top > cheaper(b[v].min_capex(k));
+                *w = for_best || for_frontier;
+            }
+        }
+        wanted
+    }
+
     /// Per pack: the fleet saving over the vehicles it is evaluated on (what
     /// [`StandardSums`] adds), its ceiling, and whether it is evaluated on every vehicle.
     fn standard_ceilings(
@@ -258,7 +328,7 @@ pub fn certified(
     progress: &mut dyn Progress,
 ) -> Result<Found, FleetError> {
     let units = bound::units(designs);
-    let b = bound::bounds(fleet, designs, survey, &units, progress)?;
+    let b = bound::bounds(fleet, designs, survey, &units, ctx.share, progress)?;
     let share = ctx.share;
     let mut run = Run {
         fleet,
@@ -284,91 +354,81 @@ pub fn certified(
                 .collect()
         })
         .collect();
-    let coarse: Vec<Vec<u64>> = (0..fleet.vehicles.len())
-        .map(|v| {
-            if survey.vehicles[v].days == 0 {
-                return Vec::new();
+    // 2–3. The lattice, then every design, of the units the bounds keep, in rounds.
+    let all: Vec<Vec<bool>> = units.iter().map(|u| vec![true; u.pairs as usize]).collect();
+    for (scope, what) in [
+        (&on_lattice, "the coarse threshold lattice"),
+        (&all, "every threshold pair of the units the bounds keep"),
+    ] {
+        for (round, quota) in ROUNDS.iter().enumerate() {
+            let wanted = run.wanted(&units, &b, share);
+            let local: Vec<Vec<u64>> = (0..fleet.vehicles.len())
+                .map(|v| {
+                    // The kept units with designs of the scope to evaluate, lowest floor first.
+                    let mut open: Vec<(f64, usize)> = (0..units.len())
+                        .filter(|&k| wanted[v][k])
+                        .filter(|&k| {
+                            run.unit_local(v, &units[k]).is_some_and(|r| {
+                                r.zip(&scope[k])
+                                    .any(|(j, on)| *on && !run.evaluated[v].contains_key(&j))
+                            })
+                        })
+                        .map(|k| (b[v].min_floor(k), k))
+                        .collect();
+                    open.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+                    let mut take: Vec<usize> = open.iter().take(*quota).map(|x| x.1).collect();
+                    take.sort_unstable();
+                    let mut out = Vec::new();
+                    for k in take {
+                        let r = run
+                            .unit_local(v, &units[k])
+                            .expect("the unit is the vehicle's");
+                        out.extend(
+                            r.zip(&scope[k])
+                                .filter(|(j, on)| **on && !run.evaluated[v].contains_key(j))
+                                .map(|(j, _)| j),
+                        );
+                    }
+                    out
+                })
+                .collect();
+            if local.iter().all(|l| l.is_empty()) {
+                break;
             }
-            let mut out = Vec::new();
-            for (k, u) in units.iter().enumerate() {
-                if let Some(r) = run.unit_local(v, u) {
-                    out.extend(r.zip(&on_lattice[k]).filter(|(_, on)| **on).map(|(j, _)| j));
-                }
-            }
-            out
-        })
-        .collect();
-    run.evaluate(coarse, "the coarse threshold lattice", progress)?;
-
-    // 3. Units no vehicle bound rules out.
-    let mut wanted: Vec<Vec<bool>> = vec![vec![false; units.len()]; fleet.vehicles.len()];
-    for (v, want) in wanted.iter_mut().enumerate() {
-        let s = &survey.vehicles[v];
-        if s.days == 0 {
-            continue;
-        }
-        let conv = s.conventional_cost_money();
-        let mut best = f64::INFINITY;
-        let mut cands: Vec<(f64, f64)> = Vec::new();
-        for sums in run.evaluated[v].values() {
-            for x in sums {
-                let sc = x.score(s.days, share);
-                if sc.feasible {
-                    best = best.min(sc.cost);
-                }
-            }
-            let (gb, sc) = pack_best(sums, s.days, share);
-            if sc.feasible && conv - sc.cost > 0.0 {
-                cands.push((sums[gb].initial_money, conv - sums[gb].mean_cost()));
-            }
-        }
-        cands.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut prefix = Vec::with_capacity(cands.len());
-        let mut top = f64::NEG_INFINITY;
-        for c in &cands {
-            top = top.max(c.1);
-            prefix.push(top);
-        }
-        // The most any evaluated candidate cheaper than `capex` saves.
-        let cheaper = |capex: f64| {
-            let k = cands.partition_point(|c| c.0 < capex);
-            if k == 0 {
-                f64::NEG_INFINITY
+            let what = if round + 1 < ROUNDS.len() {
+                format!("{what} (round {}, lowest floors first)", round + 1)
             } else {
-                prefix[k - 1]
-            }
-        };
-        for (k, w) in want.iter_mut().enumerate() {
-            let floor = b[v].min_floor(k);
-            if !floor.is_finite() {
-                continue;
-            }
-            let top = saving_ceiling(conv, floor);
-            let for_best = floor <= best;
-            let for_frontier = top > 0.0 && top > cheaper(b[v].min_capex(k));
-            *w = for_best || for_frontier;
+                what.to_string()
+            };
+            run.evaluate(local, &what, progress)?;
         }
     }
-    let fine = run.missing(&units, &|v, k| wanted[v][k]);
-    run.evaluate(
-        fine,
-        "every threshold pair of the units the bounds keep",
-        progress,
-    )?;
 
     // 4. Packs whose fleet-saving ceiling reaches the best evaluated pack's saving.
+    let mut standard_round = 0u32;
     loop {
         let (exact, ceiling, complete) = run.standard_ceilings(&units, &b, share);
         let best = (0..exact.len())
             .filter(|&p| complete[p])
             .map(|p| exact[p])
             .fold(0.0, f64::max);
-        let need: Vec<bool> = (0..exact.len())
-            .map(|p| !complete[p] && ceiling[p] > 0.0 && ceiling[p] >= best)
+        let mut open: Vec<usize> = (0..exact.len())
+            .filter(|&p| !complete[p] && ceiling[p] > 0.0 && ceiling[p] >= best)
             .collect();
-        if !need.iter().any(|x| *x) {
+        if open.is_empty() {
             break;
         }
+        // The highest ceilings first, more packs each round: an early good pack lets the
+        // ceilings rule the rest out.
+        open.sort_by(|&x, &y| ceiling[y].total_cmp(&ceiling[x]).then(x.cmp(&y)));
+        let mut need = vec![false; exact.len()];
+        for &p in open
+            .iter()
+            .take(STANDARD_FIRST << (2 * standard_round.min(16)))
+        {
+            need[p] = true;
+        }
+        standard_round += 1;
         let local: Vec<Vec<u64>> = (0..fleet.vehicles.len())
             .map(|v| {
                 if survey.vehicles[v].days == 0 {
@@ -433,7 +493,7 @@ pub fn certified(
     let designs_evaluated: u64 = run.evaluated.iter().map(|e| e.len() as u64).sum();
     let designs_total: u64 = (0..fleet.vehicles.len()).map(|v| designs.count(v)).sum();
     let statement = format!(
-        "exact: {designs_evaluated} of {designs_total} (vehicle, design) pairs evaluated; every other design is in a (bank, count) unit whose J floor (its initial cost plus the fuel of an engine that is off at every stop past the shutdown delay and never charges, at the unit's mass) is above the vehicle's best feasible J, and whose saving ceiling is at most 0 or at most the saving of an evaluated design with a lower capex; and every pack not evaluated on every vehicle has a fleet-saving ceiling below the standard pack's saving"
+        "exact: {designs_evaluated} of {designs_total} (vehicle, design) pairs evaluated; every other design is in a (bank, count) unit whose J floor (its initial cost plus, on each day, the cheaper of two usage points of the day's energy balance for a feasible day: the fuel of an engine that is off at every stop past the shutdown delay, plus the fuel or plug-in energy that must make up the service load the regen ceiling cannot, at the unit's mass and pack) is above the vehicle's best feasible J, and whose saving ceiling is at most 0 or at most the saving of an evaluated design with a lower capex; and every pack not evaluated on every vehicle has a fleet-saving ceiling below the standard pack's saving"
     );
     Ok(Found {
         vehicles,
