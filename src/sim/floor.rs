@@ -157,6 +157,11 @@ pub fn day_floor(case: &Case, mass_kg: f64, accept_max_w: f64) -> DayFloor {
     }
 }
 
+/// `x > 0` (false for NaN).
+fn positive(x: f64) -> bool {
+    x > 0.0
+}
+
 fn veh_eta_pe(case: &Case) -> f64 {
     case.params.vehicle.control.power_electronics_efficiency
 }
@@ -169,7 +174,7 @@ pub fn feasible_ocv_range(case: &Case, model: &DesignModel) -> Option<(f64, f64)
     let ctl = &case.params.vehicle.control;
     let pack = &model.pack;
     let lowest = pack.soc_floor - SOC_FLOOR_ALLOWANCE;
-    if !(lowest > 0.0) {
+    if !positive(lowest) {
         return None;
     }
     let top = fmax(ctl.soc_initial, ctl.soc_max);
@@ -240,13 +245,13 @@ pub fn feasible_usage_floors(
     let lowest = pack.soc_floor - SOC_FLOOR_ALLOWANCE;
     let soc_0 = ctl.soc_initial;
     let s = model.soc_per_amp_step;
-    if !floor.service_nonnegative || !(s > 0.0) || !s.is_finite() {
+    if !floor.service_nonnegative || !positive(s) || !s.is_finite() {
         return None;
     }
     let (v_lo, v_hi) = feasible_ocv_range(case, model)?;
     let eta_c = ctl.coulombic_efficiency;
     let eta_pe = ctl.power_electronics_efficiency;
-    if !(eta_pe > 0.0) || !(eta_c > 0.0) {
+    if !positive(eta_pe) || !positive(eta_c) {
         return None;
     }
     let up = 1.0 + RELATIVE_MARGIN;
@@ -261,7 +266,7 @@ pub fn feasible_usage_floors(
     let econ = &case.params.economics;
     // kWh per unit of SOC charged (eq. 4-4).
     let k = pack.capacity_ah * pack.charge_voltage_v / 1000.0 / econ.charger_efficiency;
-    if !(k > 0.0) || !k.is_finite() || !(gain > 0.0) {
+    if !positive(k) || !k.is_finite() || !positive(gain) {
         return None;
     }
     // X ≥ X_min: SOC_end ≥ lowest.
