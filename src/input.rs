@@ -1,7 +1,8 @@
 //! Reading CSV and TOML inputs the one way, with errors that name file:line:field.
 //!
 //! - [`CsvInput`]: a CSV text with its header read (`cannot read the header line: …`),
-//!   column look-up ([`CsvInput::require`]: `missing column: … (found `…`)` on line 1), and
+//!   column look-up ([`CsvInput::require`]: `missing column: … (found `…`)` on the header's
+//!   line), and
 //!   its rows with their line numbers ([`CsvInput::rows`]: `malformed row: …`);
 //! - [`Row`]: one row's fields as finite numbers ([`Row::number`]) or numbers in a range
 //!   ([`Row::ranged`]), each failure an [`InputError::Field`] at the row's line;
@@ -15,7 +16,10 @@ use csv::StringRecord;
 /// A CSV text being read: the file name for errors, the header and the reader of the rows.
 pub struct CsvInput<'a> {
     file: &'a str,
+    text: &'a str,
     headers: StringRecord,
+    header_line: u64,
+    comments: bool,
     reader: csv::Reader<&'a [u8]>,
     row_hint: String,
 }
@@ -41,9 +45,21 @@ impl<'a> CsvInput<'a> {
             .headers()
             .map_err(|e| InputError::file(file, format!("cannot read the header line: {e}")))?
             .clone();
+        // The header is the first line that is neither blank nor (with comments) a comment;
+        // lines are counted in the text, as the CSV reader's own count skips blank lines.
+        let header_line = text
+            .lines()
+            .position(|l| {
+                let l = l.trim();
+                !(l.is_empty() || (options.comments && l.starts_with('#')))
+            })
+            .map_or(1, |i| i as u64 + 1);
         Ok(CsvInput {
             file,
+            text,
             headers,
+            header_line,
+            comments: options.comments,
             reader,
             row_hint: String::new(),
         })
@@ -80,12 +96,12 @@ impl<'a> CsvInput<'a> {
         self.headers.iter().filter(|h| *h == name).count()
     }
 
-    /// The error for a missing column, on line 1 at `field`: `missing column: {expected}
-    /// (found `…`)`.
+    /// The error for a missing column, on the header's line at `field`: `missing column:
+    /// {expected} (found `…`)`.
     pub fn missing(&self, field: &str, expected: &str) -> InputError {
         InputError::field(
             self.file,
-            1,
+            self.header_line,
             field,
             format!("missing column: {expected} (found `{}`)", self.found()),
         )
@@ -100,17 +116,46 @@ impl<'a> CsvInput<'a> {
     /// The rows, each with its line number; a row the CSV reader cannot read is an error at
     /// field `(row)`.
     pub fn rows(&mut self) -> impl Iterator<Item = Result<Row<'a>, InputError>> + '_ {
-        let (file, hint) = (self.file, &self.row_hint);
+        let (file, text, hint) = (self.file, self.text, &self.row_hint);
+        // Lines counted in the text from the last row on (the reader's own count skips blank
+        // lines), so the whole file is scanned once.
+        let comments = self.comments;
+        let mut at = (0usize, 1u64);
+        let mut line_of = move |byte: u64| {
+            // The reader's position is where it began reading the record: before any blank
+            // (or comment) lines it skipped on the way.
+            let mut byte = (byte as usize).min(text.len());
+            while byte < text.len() {
+                let rest = &text[byte..];
+                let end = rest.find('\n').map_or(rest.len(), |i| i + 1);
+                let l = rest[..end].trim();
+                if l.is_empty() || (comments && l.starts_with('#')) {
+                    byte += end;
+                } else {
+                    break;
+                }
+            }
+            let byte = byte.min(text.len());
+            if byte < at.0 {
+                at = (0, 1);
+            }
+            at.1 += text.as_bytes()[at.0..byte]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count() as u64;
+            at.0 = byte;
+            at.1
+        };
         self.reader.records().map(move |r| {
             let record = r.map_err(|e| {
                 InputError::field(
                     file,
-                    e.position().map(|p| p.line()).unwrap_or(0),
+                    e.position().map_or(0, |p| line_of(p.byte())),
                     "(row)",
                     format!("malformed row: {e}{hint}"),
                 )
             })?;
-            let line = record.position().map(|p| p.line()).unwrap_or(0);
+            let line = record.position().map_or(0, |p| line_of(p.byte()));
             Ok(Row { file, line, record })
         })
     }
@@ -214,7 +259,7 @@ mod tests {
         let b = c.require("b", "expected `b`").unwrap();
         assert_eq!(
             c.require("z", "expected `z`").unwrap_err().to_string(),
-            "f.csv:1: field `z`: missing column: expected `z` (found `a,b`)"
+            "f.csv:2: field `z`: missing column: expected `z` (found `a,b`)"
         );
         let rows: Vec<Row> = c.rows().collect::<Result<_, _>>().unwrap();
         assert_eq!(rows.iter().map(|r| r.line).collect::<Vec<_>>(), [3, 5]);

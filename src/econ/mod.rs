@@ -21,7 +21,9 @@ pub struct Economics {
     pub price_year: u32,
     /// Fuel price, money/L (1.5).
     pub fuel_price_per_l: f64,
-    /// Diesel price, money/L, for diesel vehicles of a fleet (absent: the fuel price).
+    /// Diesel price, money/L (absent: the fuel price): a diesel vehicle's fuel price, and a
+    /// separate service unit's ([`Economics::for_diesel_vehicle`],
+    /// [`Economics::unit_fuel_price_per_l`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub diesel_price_per_l: Option<f64>,
     /// Night electricity price, money/kWh (0.14).
@@ -34,8 +36,13 @@ pub struct Economics {
     pub battery_tax: f64,
     /// Plug-in charger efficiency (1.0).
     pub charger_efficiency: f64,
-    /// CO₂ per litre of gasoline, kg (2.31).
+    /// CO₂ per litre of the vehicle's fuel, kg (2.31, gasoline; a diesel vehicle's is
+    /// `diesel_co2_kg_per_l`, [`Economics::for_diesel_vehicle`]).
     pub co2_kg_per_l: f64,
+    /// CO₂ per litre of diesel, kg ([`DIESEL_CO2_KG_PER_L`]): a diesel vehicle's tailpipe and
+    /// a separate service unit's.
+    #[serde(default = "default_diesel_co2")]
+    pub diesel_co2_kg_per_l: f64,
     /// CO₂ of grid electricity, kg/kWh, charged to the plug-in energy (0; the presets give
     /// their grid's, with the source).
     #[serde(default)]
@@ -98,6 +105,18 @@ fn one() -> f64 {
     1.0
 }
 
+/// Tailpipe CO₂ of diesel, kg/L: US EPA, 10.180 kg CO₂ per gallon (3.785 L) of diesel
+/// ("Greenhouse Gas Emissions from a Typical Passenger Vehicle", EPA-420-F-23-014).
+pub const DIESEL_CO2_KG_PER_L: f64 = 2.69;
+
+/// Fuel density from which an engine is taken to burn diesel, kg/L (gasoline about 0.745,
+/// diesel about 0.832).
+pub const DIESEL_DENSITY_MIN_KG_PER_L: f64 = 0.80;
+
+fn default_diesel_co2() -> f64 {
+    DIESEL_CO2_KG_PER_L
+}
+
 /// The default real discount rate: 7 % (US OMB Circular A-4, 2003; see the presets).
 pub const DEFAULT_DISCOUNT_RATE: f64 = 0.07;
 
@@ -116,6 +135,79 @@ impl Economics {
         Money {
             currency: self.currency,
             price_year: self.price_year,
+        }
+    }
+
+    /// These prices for a vehicle that burns diesel: its fuel price becomes the diesel price
+    /// (where one is given; `keep_price`: the user set the fuel price itself, which stays) and
+    /// its CO₂ per litre diesel's (unless `keep_co2`); the diesel price is then the fuel
+    /// price (`diesel_price_per_l` absent), so a separate unit burns the vehicle's own fuel.
+    pub fn for_diesel_vehicle(&self, keep_price: bool, keep_co2: bool) -> Economics {
+        let mut e = self.clone();
+        if let (false, Some(d)) = (keep_price, e.diesel_price_per_l) {
+            e.fuel_price_per_l = d;
+        }
+        e.diesel_price_per_l = None;
+        if !keep_co2 {
+            e.co2_kg_per_l = e.diesel_co2_kg_per_l;
+        }
+        e.diesel_co2_kg_per_l = e.co2_kg_per_l;
+        e
+    }
+
+    /// The price of a separate service unit's fuel (diesel), money/L: the diesel price, or
+    /// the fuel price where none is given.
+    pub fn unit_fuel_price_per_l(&self) -> f64 {
+        self.diesel_price_per_l.unwrap_or(self.fuel_price_per_l)
+    }
+
+    /// The conventional van's fuel cost, money per day, from its fuel `fuel_l` (L/day), of
+    /// which `unit_l` the separate service unit burnt: the van's litres at the fuel price,
+    /// the unit's at [`Economics::unit_fuel_price_per_l`] (`fuel_l·p` without a unit).
+    pub fn conventional_fuel_cost_per_day(&self, fuel_l: f64, unit_l: f64) -> f64 {
+        if unit_l == 0.0 {
+            fuel_l * self.fuel_price_per_l
+        } else {
+            (fuel_l - unit_l) * self.fuel_price_per_l + unit_l * self.unit_fuel_price_per_l()
+        }
+    }
+
+    /// The conventional van's tailpipe CO₂, kg per day, from the same litres: the van's at
+    /// `co2_kg_per_l`, the unit's at `diesel_co2_kg_per_l`.
+    pub fn conventional_co2_kg_per_day(&self, fuel_l: f64, unit_l: f64) -> f64 {
+        if unit_l == 0.0 {
+            fuel_l * self.co2_kg_per_l
+        } else {
+            (fuel_l - unit_l) * self.co2_kg_per_l + unit_l * self.diesel_co2_kg_per_l
+        }
+    }
+
+    /// The fuel price at which a saving over the horizon is zero, money/L, for a design that
+    /// burns `fuel_l` (L/day) against the conventional van's `conventional_l`, of which
+    /// `unit_l` a separate unit's, and adds `added_money` of costs that do not depend on the
+    /// fuel price. The saving is linear in the fuel price `p`: `ΔL·p·D − added` with `ΔL`
+    /// the litres saved per day and `D` the working days of the horizon, so
+    /// `p* = added/(ΔL·D)`. When the unit's diesel has a price of its own, that price is
+    /// held: `p* = (added − L_u·p_u·D)/((L_c − L_u − L)·D)` (0 when the unit alone pays). No
+    /// price (`None`) when more fuel does not make the design pay.
+    pub fn break_even_fuel_price(
+        &self,
+        added_money: f64,
+        conventional_l: f64,
+        unit_l: f64,
+        fuel_l: f64,
+    ) -> Option<f64> {
+        let days = self.horizon_days();
+        match self.diesel_price_per_l {
+            Some(p_u) if unit_l != 0.0 => {
+                let van_saved = (conventional_l - unit_l - fuel_l) * days;
+                (van_saved > 0.0)
+                    .then(|| ((added_money - unit_l * p_u * days) / van_saved).max(0.0))
+            }
+            _ => {
+                let saved = (conventional_l - fuel_l) * days;
+                (saved > 0.0).then(|| added_money / saved)
+            }
         }
     }
 
@@ -308,6 +400,9 @@ pub struct Packs {
 pub struct Usage {
     pub fuel_l_per_day: f64,
     pub conventional_fuel_l_per_day: f64,
+    /// The separate service unit's part of the conventional fuel, L/day (0 for the other
+    /// service drives).
+    pub conventional_unit_fuel_l_per_day: f64,
     pub plug_in_kwh_per_day: f64,
     /// Engine restarts per day (DayTotals::restarts).
     pub restarts_per_day: f64,
@@ -332,6 +427,7 @@ pub fn costs(
     let Usage {
         fuel_l_per_day,
         conventional_fuel_l_per_day,
+        conventional_unit_fuel_l_per_day,
         plug_in_kwh_per_day,
         restarts_per_day,
         added_mass_kg,
@@ -342,7 +438,10 @@ pub fn costs(
     let replacement = life.replacements as f64 * pack;
     let days = econ.horizon_days();
     let fuel = fuel_l_per_day * econ.fuel_price_per_l * days;
-    let conventional_fuel = conventional_fuel_l_per_day * econ.fuel_price_per_l * days;
+    let conventional_fuel = econ.conventional_fuel_cost_per_day(
+        conventional_fuel_l_per_day,
+        conventional_unit_fuel_l_per_day,
+    ) * days;
     let plug_in = plug_in_kwh_per_day * econ.electricity_price_per_kwh * days;
     let fuel_saving = conventional_fuel - fuel;
     let replacement = if econ.battery_replacement {
@@ -357,7 +456,10 @@ pub fn costs(
     let carbon = (fuel_l_per_day * econ.co2_kg_per_l
         + plug_in_kwh_per_day * econ.grid_co2_kg_per_kwh)
         * carbon_per_t;
-    let conventional_carbon = conventional_fuel_l_per_day * econ.co2_kg_per_l * carbon_per_t;
+    let conventional_carbon = econ.conventional_co2_kg_per_day(
+        conventional_fuel_l_per_day,
+        conventional_unit_fuel_l_per_day,
+    ) * carbon_per_t;
     let total_added = invested + plug_in + restart_wear + payload + degradation;
     let per_year = |saving: f64| {
         let y = saving / econ.years;

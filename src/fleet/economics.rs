@@ -52,9 +52,15 @@ pub struct FleetEconomics {
 impl FleetEconomics {
     /// The per-vehicle [`Economics`] for a vehicle burning `fuel`.
     pub fn for_fuel(&self, fuel: Fuel) -> Economics {
+        let diesel = self.fuel_price_per_l[&Fuel::Diesel];
         Economics {
             fuel_price_per_l: self.fuel_price_per_l[&fuel],
             co2_kg_per_l: self.co2_kg_per_l[&fuel],
+            // A separate service unit burns diesel, at the fleet's diesel price and CO₂: a
+            // price of its own beside another fuel's, none (the fuel price) on a diesel vehicle.
+            diesel_price_per_l: (fuel != Fuel::Diesel && diesel != self.fuel_price_per_l[&fuel])
+                .then_some(diesel),
+            diesel_co2_kg_per_l: self.co2_kg_per_l[&Fuel::Diesel],
             electricity_price_per_kwh: self.electricity_price_per_kwh,
             days_per_year: self.days_per_year,
             years: self.years,
@@ -185,7 +191,7 @@ pub(crate) fn economics(
             if f == Fuel::Gasoline {
                 base.co2_kg_per_l
             } else {
-                f.default_co2_kg_per_l()
+                base.diesel_co2_kg_per_l
             }
         },
         (0.0, 10.0),

@@ -72,19 +72,10 @@ impl Fuel {
     /// The fuel a vehicle's engine burns, judged by fuel density (gasoline ~0.745, diesel
     /// ~0.832 kg/L).
     pub fn of_density(kg_per_l: f64) -> Fuel {
-        if kg_per_l >= 0.80 {
+        if kg_per_l >= crate::econ::DIESEL_DENSITY_MIN_KG_PER_L {
             Fuel::Diesel
         } else {
             Fuel::Gasoline
-        }
-    }
-
-    /// Default tailpipe CO₂ per litre, kg: gasoline 2.31 (the project's default, thesis),
-    /// diesel 2.69 (US EPA, 10.180 kg CO₂ per gallon of diesel).
-    pub fn default_co2_kg_per_l(self) -> f64 {
-        match self {
-            Fuel::Gasoline => 2.31,
-            Fuel::Diesel => 2.69,
         }
     }
 }

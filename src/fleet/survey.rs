@@ -27,8 +27,10 @@ pub struct VehicleSurvey {
     pub distance_km: f64,
     /// Seconds cut as parked with the ignition off.
     pub parked_s: f64,
-    /// Σ over days of the conventional van's fuel, L.
+    /// Σ over days of the conventional van's fuel, L…
     pub conventional_fuel_l: f64,
+    /// …and of its separate service unit's part of it, L (0 for the other service drives).
+    pub conventional_unit_fuel_l: f64,
     /// Σ over days of the conventional van's fuel cost over the horizon, $ (each day's as if
     /// every day of the horizon were like it, as in J).
     pub conventional_cost_money: f64,
@@ -53,6 +55,11 @@ impl VehicleSurvey {
     /// Mean conventional fuel, L/day.
     pub fn conventional_fuel_l_per_day(&self) -> f64 {
         self.conventional_fuel_l / self.days.max(1) as f64
+    }
+
+    /// Mean litres of the separate service unit in the conventional fuel, L/day.
+    pub fn conventional_unit_fuel_l_per_day(&self) -> f64 {
+        self.conventional_unit_fuel_l / self.days.max(1) as f64
     }
 
     /// Mean conventional fuel cost over the horizon, $.
@@ -128,12 +135,15 @@ pub fn survey(fleet: &Fleet, progress: &mut dyn Progress) -> Result<Survey, Flee
             batch.push(cases::prepare(fleet, d?));
         }
         if batch.len() >= BATCH || (end && !batch.is_empty()) {
-            let conventional: Vec<f64> = batch
+            let conventional: Vec<(f64, f64)> = batch
                 .par_iter()
-                .map(|d| cases::case(fleet, d, 0).map(|c| c.conventional.fuel_l))
+                .map(|d| {
+                    cases::case(fleet, d, 0)
+                        .map(|c| (c.conventional.fuel_l, c.conventional.unit_fuel_l))
+                })
                 .collect::<Result<_, _>>()?;
-            for (d, fuel_l) in batch.drain(..).zip(conventional) {
-                add_day(fleet, &mut out, &mut h, &d, fuel_l);
+            for (d, fuel) in batch.drain(..).zip(conventional) {
+                add_day(fleet, &mut out, &mut h, &d, fuel);
             }
             progress.note(&format!("read {} days", out.days));
         }
@@ -145,7 +155,15 @@ pub fn survey(fleet: &Fleet, progress: &mut dyn Progress) -> Result<Survey, Flee
     Ok(out)
 }
 
-fn add_day(fleet: &Fleet, out: &mut Survey, h: &mut blake3::Hasher, d: &PreparedDay, fuel_l: f64) {
+/// Adds a prepared day whose conventional van burnt `(fuel_l, unit_l)` (L, the separate
+/// unit's part second).
+fn add_day(
+    fleet: &Fleet,
+    out: &mut Survey,
+    h: &mut blake3::Hasher,
+    d: &PreparedDay,
+    (fuel_l, unit_l): (f64, f64),
+) {
     let i = &d.info;
     let econ = fleet.economics.for_fuel(fleet.vehicles[i.vehicle].fuel);
     let s = &mut out.vehicles[i.vehicle];
@@ -155,11 +173,13 @@ fn add_day(fleet: &Fleet, out: &mut Survey, h: &mut blake3::Hasher, d: &Prepared
     s.distance_km += i.distance_km;
     s.parked_s += i.parked_s;
     s.conventional_fuel_l += fuel_l;
+    s.conventional_unit_fuel_l += unit_l;
     // As econ::costs computes the conventional van's fuel cost (and its carbon cost, 0 without
     // a carbon price), so that a saving is conventional cost − J.
-    s.conventional_cost_money += fuel_l * econ.fuel_price_per_l * econ.horizon_days();
     s.conventional_cost_money +=
-        fuel_l * econ.co2_kg_per_l * (econ.carbon_price_per_t * 1e-3 * econ.horizon_days());
+        econ.conventional_fuel_cost_per_day(fuel_l, unit_l) * econ.horizon_days();
+    s.conventional_cost_money += econ.conventional_co2_kg_per_day(fuel_l, unit_l)
+        * (econ.carbon_price_per_t * 1e-3 * econ.horizon_days());
     s.measured_days += i.measured_service as u64;
     s.cargo_kg += i.cargo_mass_kg;
     s.steps += d.cycle.steps() as u64;

@@ -209,7 +209,7 @@ impl Params {
             sources,
             origins: Vec::new(),
         }
-        .finish(&src.set, &src.flags)
+        .finish(&src.set, &src.flags, true)
     }
 
     /// These parameters with `set` overrides and `flags` applied and validated, as
@@ -242,13 +242,22 @@ impl Params {
             sources: sources.try_into().expect("three parts"),
             origins: Vec::new(),
         }
-        .finish(set, flags)
+        .finish(set, flags, false)
     }
 }
 
 impl Loading {
-    /// Applies the overrides, then converts and validates the three parts.
-    fn finish(mut self, set: &[String], flags: &[FlagValue]) -> Result<Params, InputError> {
+    /// Applies the overrides, then converts and validates the three parts. With `by_fuel`
+    /// (files loaded for one vehicle), a vehicle that burns diesel takes the economics' diesel
+    /// price and CO₂ ([`Economics::for_diesel_vehicle`]) unless an override set its fuel price
+    /// or CO₂ itself; parameters already resolved (a fleet's, [`Params::overridden`]) keep
+    /// theirs.
+    fn finish(
+        mut self,
+        set: &[String],
+        flags: &[FlagValue],
+        by_fuel: bool,
+    ) -> Result<Params, InputError> {
         let l = &mut self;
         for s in set {
             let (path, indexed) = source::apply_set(&mut l.root, s)?;
@@ -267,7 +276,14 @@ impl Loading {
             |i: usize, e: toml::de::Error| InputError::file(&l.sources[i].label, e.message());
         let vehicle: Vehicle = l.part("vehicle").map_err(|e| file_error(0, e))?;
         let banks: Catalogue = l.part("banks").map_err(|e| file_error(1, e))?;
-        let economics: Economics = l.part("economics").map_err(|e| file_error(2, e))?;
+        let mut economics: Economics = l.part("economics").map_err(|e| file_error(2, e))?;
+        if by_fuel && vehicle.engine.fuel_density_kgpl >= crate::econ::DIESEL_DENSITY_MIN_KG_PER_L {
+            let set_by_user = |p: &str| l.origins.iter().any(|(o, _)| o == p);
+            economics = economics.for_diesel_vehicle(
+                set_by_user("economics.fuel_price_per_l"),
+                set_by_user("economics.co2_kg_per_l"),
+            );
+        }
         validate::vehicle(&vehicle).map_err(|v| l.blame(0, &v))?;
         validate::catalogue(&banks).map_err(|v| l.blame(1, &v))?;
         validate::economics(&economics).map_err(|v| l.blame(2, &v))?;

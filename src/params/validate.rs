@@ -262,6 +262,7 @@ const ECONOMICS: &[Scalar<Economics>] = rules![Economics;
     "battery_tax" => |e| e.battery_tax, Unit;
     "charger_efficiency" => |e| e.charger_efficiency, Fraction;
     "co2_kg_per_l" => |e| e.co2_kg_per_l, NonNegative;
+    "diesel_co2_kg_per_l" => |e| e.diesel_co2_kg_per_l, NonNegative;
     "grid_co2_kg_per_kwh" => |e| e.grid_co2_kg_per_kwh, UpTo(2.0);
     "infeasible_penalty" => |e| e.infeasible_penalty, NonNegative;
     "hardware_price_factor" => |e| e.hardware_price_factor, AboveUpTo(0.0, 100.0);

@@ -124,7 +124,8 @@ reefer load costs the engine about 1.9 kWh of shaft work (docs/model.md §9)"
             "the baseline van's reefer is a separate unit with its own small diesel, as on box \
 trucks: the van's engine carries no reefer load, and the unit burns 0.60 L/h unloaded plus \
 0.325 L per kWh delivered (an estimate for a small truck unit; docs/model.md §9), its litres \
-priced and counted for CO₂ as the van's own fuel (a diesel unit at the gasoline price)"
+priced and counted for CO₂ as diesel (at the fuel price where the economics give no diesel \
+price)"
         }
     }
 }

@@ -30,7 +30,7 @@ pub fn document(case: &Case, design: Option<&Design>) -> Value {
         "service_load": case.service.name,
         "conventional": {
             "fuel_l_per_day": case.conventional.fuel_l,
-            "co2_kg_per_day": case.conventional.fuel_l * econ.co2_kg_per_l,
+            "co2_kg_per_day": econ.conventional_co2_kg_per_day(case.conventional.fuel_l, case.conventional.unit_fuel_l),
             "engine_on_s": case.conventional.engine_on_s,
             "idle_s": case.conventional.idle_s,
             "overload_steps": case.conventional.overload_steps,
@@ -39,9 +39,10 @@ pub fn document(case: &Case, design: Option<&Design>) -> Value {
                 "efficiency": drive.efficiency,
                 "description": drive.describe(case.peak_service_w),
                 "unit_fuel_l_per_day": case.conventional.unit_fuel_l,
+                "unit_fuel_money_per_l": econ.unit_fuel_price_per_l(),
             },
             "service_kwh": case.conventional.service_j / 3.6e6,
-            "fuel_cost_horizon_money": case.conventional.fuel_l * econ.fuel_price_per_l * econ.horizon_days(),
+            "fuel_cost_horizon_money": econ.conventional_fuel_cost_per_day(case.conventional.fuel_l, case.conventional.unit_fuel_l) * econ.horizon_days(),
             "ledger": ledger_json(&case.conventional.ledger),
         },
         "raps": eval.map(|e| {

@@ -295,6 +295,9 @@ pub struct Evaluation {
     pub day: DayTotals,
     pub fuel_l_per_day: f64,
     pub conventional_fuel_l_per_day: f64,
+    /// The separate service unit's part of the conventional van's fuel, L/day (0 for the
+    /// other service drives; priced and counted as diesel, docs/model.md §11).
+    pub conventional_unit_fuel_l_per_day: f64,
     #[serde(rename = "plug_in_kwh_per_day")]
     pub plug_in_kwh: f64,
     #[serde(rename = "regen_kwh_per_day")]
@@ -373,6 +376,7 @@ pub fn finish(case: &Case, d: &Design, model: &DesignModel, day: &DayTotals) -> 
     let usage = econ::Usage {
         fuel_l_per_day: day.fuel_l,
         conventional_fuel_l_per_day: case.conventional.fuel_l,
+        conventional_unit_fuel_l_per_day: case.conventional.unit_fuel_l,
         plug_in_kwh_per_day: plug_in_kwh,
         restarts_per_day: day.restarts as f64,
         added_mass_kg: case.added_mass_kg(d),
@@ -392,11 +396,20 @@ pub fn finish(case: &Case, d: &Design, model: &DesignModel, day: &DayTotals) -> 
         },
         feasible,
     );
+    let conventional_co2 =
+        econ_p.conventional_co2_kg_per_day(case.conventional.fuel_l, case.conventional.unit_fuel_l);
+    // Tailpipe saved − grid added (`(L_c − L)·co2` without a separate unit, as before it).
+    let net_co2_saved = if case.conventional.unit_fuel_l == 0.0 {
+        (case.conventional.fuel_l - day.fuel_l) * econ_p.co2_kg_per_l
+    } else {
+        conventional_co2 - day.fuel_l * econ_p.co2_kg_per_l
+    } - plug_in_kwh * econ_p.grid_co2_kg_per_kwh;
     Evaluation {
         design: *d,
         day: *day,
         fuel_l_per_day: day.fuel_l,
         conventional_fuel_l_per_day: case.conventional.fuel_l,
+        conventional_unit_fuel_l_per_day: case.conventional.unit_fuel_l,
         plug_in_kwh,
         regen_kwh: day.regen_j / 3.6e6,
         engine_charge_kwh: day.engine_charge_j / 3.6e6,
@@ -406,10 +419,9 @@ pub fn finish(case: &Case, d: &Design, model: &DesignModel, day: &DayTotals) -> 
         feasible,
         costs,
         co2_kg_per_day: day.fuel_l * econ_p.co2_kg_per_l,
-        conventional_co2_kg_per_day: case.conventional.fuel_l * econ_p.co2_kg_per_l,
+        conventional_co2_kg_per_day: conventional_co2,
         grid_co2_kg_per_day: plug_in_kwh * econ_p.grid_co2_kg_per_kwh,
-        net_co2_saved_kg_per_day: (case.conventional.fuel_l - day.fuel_l) * econ_p.co2_kg_per_l
-            - plug_in_kwh * econ_p.grid_co2_kg_per_kwh,
+        net_co2_saved_kg_per_day: net_co2_saved,
         battery_life_years: life.life_years,
         battery_replacements: life.replacements,
     }

@@ -181,17 +181,21 @@ pub struct BreakEven {
     pub fuel_price_money_per_l: f64,
 }
 
-/// The fuel price at which a feasible design's total saving over the horizon is zero, $/L.
-///
-/// The total saving is linear in the fuel price `p` (fuel L/day, plug-in kWh/day, prices of
-/// batteries and electricity held fixed; feasibility does not depend on prices):
-/// `saving(p) = ΔL·p·D − (initial + E_plug·c_elec·D)` with `ΔL` = conventional − RAPS fuel,
-/// L/day, and `D` = working days over the horizon. So `p* = total_added / (ΔL·D)`: above
-/// `p*` the design pays for itself within the horizon. `None` when the design is infeasible
-/// or saves no fuel (then no fuel price makes it pay).
+/// The fuel price at which a feasible design's total saving over the horizon is zero, $/L:
+/// [`crate::econ::Economics::break_even_fuel_price`] of its fuel against the conventional
+/// van's (its separate unit's litres apart) and its total added cost (feasibility does not
+/// depend on prices). Above it the design pays for itself within the horizon. `None` when
+/// the design is infeasible or more fuel does not make it pay.
 pub fn break_even_fuel_price(e: &Evaluation, econ: &crate::econ::Economics) -> Option<f64> {
-    let saved_l = (e.conventional_fuel_l_per_day - e.fuel_l_per_day) * econ.horizon_days();
-    (e.feasible && saved_l > 0.0).then(|| e.costs.total_added / saved_l)
+    if !e.feasible {
+        return None;
+    }
+    econ.break_even_fuel_price(
+        e.costs.total_added,
+        e.conventional_fuel_l_per_day,
+        e.conventional_unit_fuel_l_per_day,
+        e.fuel_l_per_day,
+    )
 }
 
 /// The whole study.

@@ -181,13 +181,15 @@ pub fn break_even(
 ) -> Result<BreakEven, UncertaintyError> {
     let p = &nominal.case.params;
     let econ = &p.economics;
-    let days = econ.horizon_days();
-    let litres_saved = (e.conventional_fuel_l_per_day - e.fuel_l_per_day) * days;
     // Replacements (0 unless `economics.battery_replacement`) are bought at the bank price
     // too: they join the fixed cost of the fuel break-even and scale with the battery price.
     let replacement = e.costs.replacement;
-    let fuel_price = (litres_saved > 0.0)
-        .then(|| (e.costs.plug_in + e.costs.initial + replacement) / litres_saved);
+    let fuel_price = econ.break_even_fuel_price(
+        e.costs.plug_in + e.costs.initial + replacement,
+        e.conventional_fuel_l_per_day,
+        e.conventional_unit_fuel_l_per_day,
+        e.fuel_l_per_day,
+    );
     let bank = &p.banks.bank[e.design.bank];
     let battery = e.design.banks as f64 * bank.price_money * (1.0 + econ.battery_tax);
     let fixed = e.costs.initial - battery;

@@ -13,6 +13,7 @@ mod costs;
 mod cpu_batch;
 mod cycles;
 mod depends;
+mod diesel;
 mod energy;
 mod energy_flow;
 mod fastsim_reference;

@@ -150,11 +150,11 @@ fn line_chart_renders_series_legend_and_reference_line() {
         &[BLUE, ORANGE, GREEN],
     );
     assert!(n >= 3, "one line per series, got {n}");
-    // Large $ values get short labels, never 15 digits.
+    // Large $ values get thousands separators (k from 100,000), never 15 digits.
     let t = texts(&svg);
     assert!(
-        t.iter().any(|s| s.ends_with('k')),
-        "k labels expected in {t:?}"
+        t.iter().any(|s| s.contains(',') || s.ends_with('k')),
+        "separated or k labels expected in {t:?}"
     );
     assert!(t.iter().all(|s| !s.contains("000000")), "{t:?}");
 }

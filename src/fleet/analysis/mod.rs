@@ -10,7 +10,7 @@
 //!    per-vehicle optima, the standard design and the plan under the budget.
 //! 4. **Retrofit order under the budget** ([`knapsack`]): which vehicles first, and the
 //!    saving-vs-capex curve.
-//! 5. **Break-even fuel price** of each vehicle's optimum ([`vehicle::break_even`]).
+//! 5. **Break-even fuel price** of each vehicle's optimum ([`crate::econ::Economics::break_even_fuel_price`]).
 //!
 //! Evaluations come from a [`Source`]: the engine on an evaluator ([`Evaluate`]), or the
 //! rows of a merged fleet sweep ([`crate::fleet::sweep_source::SweepSource`]). Days are streamed

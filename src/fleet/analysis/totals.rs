@@ -6,7 +6,8 @@
 //!   the saving-vs-capex frontier.
 //! - [`totals`]: for the conventional fleet and three retrofits — each vehicle's optimum
 //!   where it pays, the standard design where it pays, and the plan under the budget — the
-//!   vehicles equipped, capex, fuel and CO₂ per year (per fuel), savings and the paybacks.
+//!   vehicles equipped, capex, fuel and CO₂ per year (per fuel: a conventional separate
+//!   service unit's litres are diesel's, whatever the vehicle burns), savings and the paybacks.
 //!
 //! Per-year figures are means over each vehicle's logged days × days per year, summed over
 //! vehicles with their count (weight).
@@ -151,7 +152,22 @@ pub struct Totals {
     pub paybacks: Vec<(usize, f64, f64)>,
 }
 
-fn scenario(fleet: &Fleet, name: &str, equipped: &[(usize, f64, &DesignSummary)]) -> Scenario {
+/// Adds `litres` a year of `fuel` (weighted) and their CO₂ to a scenario's savings.
+fn add_saved(s: &mut Scenario, fleet: &Fleet, fuel: Fuel, litres: f64) {
+    *s.fuel_saved_l_per_year.entry(fuel).or_default() += litres;
+    *s.co2_saved_t_per_year.entry(fuel).or_default() +=
+        litres * fleet.economics.co2_kg_per_l[&fuel] / 1000.0;
+}
+
+/// The scenario of `equipped` (vehicle, units, design); `unit_l_per_year[v]` is what vehicle
+/// `v`'s conventional separate service unit burns a year (diesel whatever the vehicle burns;
+/// 0 for the other service drives), which a RAPS saves as diesel.
+fn scenario(
+    fleet: &Fleet,
+    name: &str,
+    equipped: &[(usize, f64, &DesignSummary)],
+    unit_l_per_year: &[f64],
+) -> Scenario {
     let mut s = Scenario {
         name: name.to_string(),
         vehicles: 0.0,
@@ -169,11 +185,20 @@ fn scenario(fleet: &Fleet, name: &str, equipped: &[(usize, f64, &DesignSummary)]
     }
     for &(v, units, d) in equipped {
         let fuel = fleet.vehicles[v].fuel;
+        let unit = unit_l_per_year[v];
         s.vehicles += units;
         s.capex_money += units * d.capex_money;
-        *s.fuel_saved_l_per_year.entry(fuel).or_default() += units * d.fuel_saved_l_per_year;
-        *s.co2_saved_t_per_year.entry(fuel).or_default() +=
-            units * d.fuel_saved_l_per_year * fleet.economics.co2_kg_per_l[&fuel] / 1000.0;
+        if unit == 0.0 || fuel == Fuel::Diesel {
+            add_saved(&mut s, fleet, fuel, units * d.fuel_saved_l_per_year);
+        } else {
+            add_saved(
+                &mut s,
+                fleet,
+                fuel,
+                units * (d.fuel_saved_l_per_year - unit),
+            );
+            add_saved(&mut s, fleet, Fuel::Diesel, units * unit);
+        }
         s.net_saving_money_per_year += units * d.net_saving_money_per_year;
         s.saving_money += units * d.saving_money;
     }
@@ -192,10 +217,18 @@ pub fn totals(
 ) -> Totals {
     let e = &fleet.economics;
     let mut conv_l: BTreeMap<Fuel, f64> = Fuel::ALL.iter().map(|f| (*f, 0.0)).collect();
+    let mut unit_l = vec![0.0; fleet.vehicles.len()];
     for r in vehicles {
         let f = fleet.vehicles[r.index].fuel;
-        *conv_l.entry(f).or_default() +=
-            r.weight * r.survey.conventional_fuel_l_per_day() * e.days_per_year;
+        let unit = r.survey.conventional_unit_fuel_l_per_day() * e.days_per_year;
+        unit_l[r.index] = unit;
+        let all = r.survey.conventional_fuel_l_per_day() * e.days_per_year;
+        if unit == 0.0 || f == Fuel::Diesel {
+            *conv_l.entry(f).or_default() += r.weight * all;
+        } else {
+            *conv_l.entry(f).or_default() += r.weight * (all - unit);
+            *conv_l.entry(Fuel::Diesel).or_default() += r.weight * unit;
+        }
     }
     let conv_co2 = conv_l
         .iter()
@@ -206,7 +239,7 @@ pub fn totals(
         .filter(|r| r.worth_equipping())
         .filter_map(|r| r.optimum().map(|d| (r.index, r.weight, d)))
         .collect();
-    let mut scenarios = vec![scenario(fleet, "each vehicle's optimum", &optimum)];
+    let mut scenarios = vec![scenario(fleet, "each vehicle's optimum", &optimum, &unit_l)];
     if let Some(s) = standard {
         let eq: Vec<(usize, f64, &DesignSummary)> = s
             .vehicles
@@ -215,7 +248,7 @@ pub fn totals(
             .filter(|(_, sv)| sv.equipped)
             .filter_map(|(v, sv)| sv.design.as_ref().map(|d| (v, fleet.vehicles[v].weight, d)))
             .collect();
-        scenarios.push(scenario(fleet, "the standard design", &eq));
+        scenarios.push(scenario(fleet, "the standard design", &eq, &unit_l));
     }
     let planned: Vec<(usize, f64, &DesignSummary)> = plan
         .picks
@@ -230,6 +263,7 @@ pub fn totals(
             "the plan (no budget given)"
         },
         &planned,
+        &unit_l,
     ));
     for s in &mut scenarios {
         s.fuel_l_per_year = conv_l

@@ -126,17 +126,6 @@ impl DesignSummary {
     }
 }
 
-/// The fuel price at which a saving over the horizon is zero, $/L: the saving is linear in
-/// the fuel price `p`, `saving(p) = ΔL·p·D − total_added`, so `p* = total_added/(ΔL·D)`
-/// with `ΔL` the fuel saved (L/day), `D` the working days of the horizon and `total_added`
-/// the investment, plug-in electricity and the other running costs (none of which depends
-/// on the fuel price) — the formula of
-/// [`crate::study::break_even_fuel_price`], here on the means over a vehicle's days.
-pub fn break_even(total_added_money: f64, saved_l_per_day: f64, horizon_days: f64) -> Option<f64> {
-    let saved_l = saved_l_per_day * horizon_days;
-    (saved_l > 0.0).then(|| total_added_money / saved_l)
-}
-
 /// Summarises `sums` of `design` (index `index`) for a vehicle with survey `s`.
 #[allow(clippy::too_many_arguments)]
 pub fn summarise(
@@ -159,9 +148,19 @@ pub fn summarise(
     // battery cost, which econ::costs counts as paid at the start (its cash flows).
     let extra = sums.extra_running_money / n;
     let degradation = sums.degradation_money / n;
+    let unit_l = s.conventional_unit_fuel_l_per_day();
     let saved_l = conv_l - fuel_l;
     let invested = sums.initial_money + replacement + degradation;
-    let net_per_year = saved_l * econ.days_per_year * econ.fuel_price_per_l
+    // The fuel money saved a year: the conventional van's fuel cost (its separate unit's
+    // litres at the unit's price, econ::Economics::conventional_fuel_cost_per_day) less the
+    // design's.
+    let fuel_saved_per_year = if unit_l == 0.0 {
+        saved_l * econ.days_per_year * econ.fuel_price_per_l
+    } else {
+        (econ.conventional_fuel_cost_per_day(conv_l, unit_l) - fuel_l * econ.fuel_price_per_l)
+            * econ.days_per_year
+    };
+    let net_per_year = fuel_saved_per_year
         - plug * econ.electricity_price_per_kwh * econ.days_per_year
         - extra / econ.years;
     let feasible = sums.feasible(s.days, share);
@@ -190,7 +189,7 @@ pub fn summarise(
             f64::INFINITY
         },
         break_even_money_per_l: if feasible {
-            break_even(total_added, saved_l, econ.horizon_days())
+            econ.break_even_fuel_price(total_added, conv_l, unit_l, fuel_l)
         } else {
             None
         },

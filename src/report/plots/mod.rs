@@ -441,7 +441,9 @@ mod tests {
     #[test]
     fn tick_labels_are_short() {
         let f = TickFormat::new(30000.0, 5000.0);
-        assert_eq!(f.format(30000.0), "30k");
+        assert_eq!(f.format(30000.0), "30,000");
+        let f = TickFormat::new(300000.0, 50000.0);
+        assert_eq!(f.format(250000.0), "250k");
         assert_eq!(f.format(0.0), "0");
         let f = TickFormat::new(1.0, 0.25);
         assert_eq!(f.format(0.75), "0.75");
