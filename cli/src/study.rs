@@ -93,25 +93,8 @@ pub struct StudyArgs {
 impl StudyArgs {
     /// The `--shutdown-delays` list, checked (the flag named in the error).
     pub fn shutdown_delays(&self) -> Result<Vec<f64>> {
-        let Some(text) = &self.shutdown_delays else {
-            return Ok(raps::study::delay::CANDIDATE_DELAYS_S.to_vec());
-        };
-        if text.trim() == "off" {
-            return Ok(Vec::new());
-        }
-        let delays = text
-            .split(',')
-            .map(|t| {
-                t.trim().parse::<f64>().map_err(|_| {
-                    anyhow::anyhow!(
-                        "--shutdown-delays: `{}` is not a number of seconds",
-                        t.trim()
-                    )
-                })
-            })
-            .collect::<Result<Vec<f64>>>()?;
-        raps::study::delay::check(&delays, "--shutdown-delays")?;
-        Ok(delays)
+        Ok(parse_shutdown_delays(self.shutdown_delays.as_deref())?
+            .unwrap_or_else(|| raps::study::delay::CANDIDATE_DELAYS_S.to_vec()))
     }
 
     pub fn config(&self) -> StudyConfig {
@@ -143,6 +126,30 @@ impl StudyArgs {
             objective: self.objective,
         }
     }
+}
+
+/// `--shutdown-delays S,...|off`, checked (the flag named in the error): `None` when the flag
+/// is not given, an empty list for `off`.
+pub fn parse_shutdown_delays(text: Option<&str>) -> Result<Option<Vec<f64>>> {
+    let Some(text) = text else {
+        return Ok(None);
+    };
+    if text.trim() == "off" {
+        return Ok(Some(Vec::new()));
+    }
+    let delays = text
+        .split(',')
+        .map(|t| {
+            t.trim().parse::<f64>().map_err(|_| {
+                anyhow::anyhow!(
+                    "--shutdown-delays: `{}` is not a number of seconds",
+                    t.trim()
+                )
+            })
+        })
+        .collect::<Result<Vec<f64>>>()?;
+    raps::study::delay::check(&delays, "--shutdown-delays")?;
+    Ok(Some(delays))
 }
 
 /// `--objective`: `j` or `npv` (any case).

@@ -20,6 +20,7 @@ mod fastsim_reference;
 mod fit_generator;
 mod fleet;
 mod fleet_analysis;
+mod fleet_delays;
 mod fleet_report;
 mod fleet_search;
 mod fleet_sweep;

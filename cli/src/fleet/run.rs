@@ -111,6 +111,12 @@ pub struct RunArgs {
     /// Seed of GA and SA.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Idle shutdown delays searched with the designs, s, comma-separated: each vehicle's
+    /// optimum at each delay, and the delay to set it to (one more run of the analyses per
+    /// delay). Default `off`: every vehicle at its own delay
+    /// (`vehicle.control.idle_shutdown_delay_s`), which is always a candidate.
+    #[arg(long, value_name = "S,...|off")]
+    pub shutdown_delays: Option<String>,
     /// Print the analyses (verdict, per-vehicle optima, standard pack, totals, budget plan)
     /// as JSON on stdout.
     #[arg(long)]
@@ -176,6 +182,12 @@ pub fn run(a: &RunArgs) -> Result<()> {
     if a.refine && a.sweep.is_some() {
         anyhow::bail!("--refine evaluates designs: it cannot run on a --sweep file");
     }
+    let delays = crate::study::parse_shutdown_delays(a.shutdown_delays.as_deref())?;
+    if a.sweep.is_some() && delays.as_ref().is_some_and(|d| !d.is_empty()) {
+        anyhow::bail!(
+            "--shutdown-delays evaluates designs at each delay: it cannot run on a --sweep file"
+        );
+    }
     let designs = FleetDesigns::new(&fleet, &cfg.grid)?;
     let _lock = OutputLock::acquire(&a.out)?;
     for note in raps::fsio::clean_stale(&a.out)? {
@@ -205,7 +217,17 @@ pub fn run(a: &RunArgs) -> Result<()> {
                 evaluator: ev.as_mut(),
                 cfg: cfg.engine,
             };
-            let s = analyse(&fleet, &survey, &cfg, &mut src, &mut bar)?;
+            let s = match delays.filter(|d| !d.is_empty()) {
+                None => analyse(&fleet, &survey, &cfg, &mut src, &mut bar)?,
+                Some(d) => {
+                    let (set, found) =
+                        analysis::delay::choose(&fleet, &d, &cfg, &mut src, &mut bar)?;
+                    let survey = survey::survey(&set, &mut bar)?;
+                    let mut s = analyse(&set, &survey, &cfg, &mut src, &mut bar)?;
+                    s.delays = Some(found);
+                    s
+                }
+            };
             print_notices(ev.as_mut());
             s
         }

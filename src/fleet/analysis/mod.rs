@@ -11,12 +11,15 @@
 //! 4. **Retrofit order under the budget** ([`knapsack`]): which vehicles first, and the
 //!    saving-vs-capex curve.
 //! 5. **Break-even fuel price** of each vehicle's optimum ([`crate::econ::Economics::break_even_fuel_price`]).
+//! 6. Optionally, **which shutdown delay to set** on each vehicle ([`delay`]): the analyses at
+//!    each candidate delay, then once more at the delays chosen.
 //!
 //! Evaluations come from a [`Source`]: the engine on an evaluator ([`Evaluate`]), or the
 //! rows of a merged fleet sweep ([`crate::fleet::sweep_source::SweepSource`]). Days are streamed
 //! and each vehicle's sums are dropped once it is complete ([`acc`]).
 
 pub mod acc;
+pub mod delay;
 pub mod knapsack;
 pub mod refine;
 pub mod search;
@@ -251,6 +254,8 @@ pub struct FleetStudy {
     pub stats: EngineStats,
     /// What the search proves about the optima, the frontiers and the standard pack.
     pub certificate: Certificate,
+    /// The shutdown delays searched and set, when they were ([`delay::choose`]).
+    pub delays: Option<delay::FleetDelays>,
     pub seconds: f64,
 }
 
@@ -428,6 +433,7 @@ pub fn run(
         source: source.describe(),
         stats,
         certificate,
+        delays: None,
         seconds: started.elapsed().as_secs_f64(),
     })
 }

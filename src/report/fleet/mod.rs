@@ -4,10 +4,11 @@
 //!
 //! [`blocks`] lays it out: the verdict first ([`verdict`]), the fleet at a glance, the
 //! per-vehicle table, the retrofit order under the budget with its curve, the fleet-standard
-//! design with its landscape, paybacks and idle share, and the method (what was modelled
-//! how) with the parameters.
+//! design with its landscape, which shutdown delay to set (when searched, [`delays`]),
+//! paybacks and idle share, and the method (what was modelled how) with the parameters.
 
 pub mod csv;
+pub mod delays;
 pub mod figures;
 pub mod tables;
 pub mod verdict;
@@ -170,6 +171,7 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
             "No single pack saves money on any vehicle, so there is no standard design.".into(),
         )),
     }
+    b.extend(delays::section(s));
     b.push(Block::Heading(2, "Paybacks and idle time".into()));
     b.push(figures::payback_histogram(s)?);
     b.push(figures::idle_scatter(s)?);
