@@ -85,7 +85,7 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
                 .unwrap_or_default();
             println!(
                 "{:<14} {:>7} {:>12.4} {:>+12.4}  {cum}",
-                format!("{} [{}]", c.channel.column(), c.unit),
+                format!("{} [{}]", c.channel.name(), c.unit),
                 c.samples,
                 c.rmse,
                 c.bias

@@ -6,18 +6,19 @@
 //! Columns (header names):
 //! - inputs: `time_s` (s, increasing), one speed column `speed_mps`, `speed_kmh` or
 //!   `speed_mph`; optional `grade` (rise over run) and `service_w` (service load, W);
-//! - measured channels, any of: `battery_a` (charge positive, A), `battery_v` (terminal, V),
+//! - measured channels ([`Channel::COMPARED`]), any of: `battery_a` (charge positive, A), `battery_v` (terminal, V),
 //!   `soc` (fraction 0–1), `generator_a` (A), `fuel_lph` (L/h), `engine_rpm` (rpm).
 //!
 //! Every number is range-checked; an error names `file:line: field`. An empty cell in a
 //! measured channel is a missing sample (skipped by the metrics); inputs may not be empty.
 //! A log not on a 1 s grid starting at 0 is resampled to one by linear interpolation, with a
-//! notice. An interval between two samples longer than [`GAP_MIN_S`] and than twice the
-//! log's median interval is a gap ([`Gap`], the rule of the telematics cleaner in
-//! `cycle::log`): the model runs through it on interpolated inputs, but the samples inside it
+//! notice. An interval between two samples longer than 2 s and than twice the
+//! log's median interval is a gap ([`Gap`], the gap rule of the telematics cleaner,
+//! [`crate::cycle::log::gap_limit_s`]): the model runs through it on interpolated inputs, but the samples inside it
 //! are not measurements, so [`Log::on_steps`] gives them as missing (NaN) and `validate`
 //! names each gap and leaves it out of the errors.
 
+use crate::cycle::log::{Channel, gap_limit_s, median_interval_s};
 use crate::cycle::service::ServiceKind;
 use crate::cycle::{
     DriveCycle, LogOptions, LoggedDay, MAX_DURATION_S, MAX_GRADE, MAX_SPEED_MPS, ServiceLoad,
@@ -28,90 +29,29 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// A measured channel of a log.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Channel {
-    BatteryA,
-    BatteryV,
-    Soc,
-    GeneratorA,
-    FuelLph,
-    EngineRpm,
-}
-
-impl Channel {
-    pub const ALL: [Channel; 6] = [
-        Channel::BatteryA,
-        Channel::BatteryV,
-        Channel::Soc,
-        Channel::GeneratorA,
-        Channel::FuelLph,
-        Channel::EngineRpm,
-    ];
-
-    /// The CSV column name.
-    pub fn column(self) -> &'static str {
-        match self {
-            Channel::BatteryA => "battery_a",
-            Channel::BatteryV => "battery_v",
-            Channel::Soc => "soc",
-            Channel::GeneratorA => "generator_a",
-            Channel::FuelLph => "fuel_lph",
-            Channel::EngineRpm => "engine_rpm",
-        }
-    }
-
-    /// Unit for axis labels and reports.
-    pub fn unit(self) -> &'static str {
-        match self {
-            Channel::BatteryA | Channel::GeneratorA => "A",
-            Channel::BatteryV => "V",
-            Channel::Soc => "-",
-            Channel::FuelLph => "L/h",
-            Channel::EngineRpm => "rpm",
-        }
-    }
-
-    /// Plain-language name.
-    pub fn title(self) -> &'static str {
-        match self {
-            Channel::BatteryA => "battery current (charge +)",
-            Channel::BatteryV => "battery voltage",
-            Channel::Soc => "state of charge",
-            Channel::GeneratorA => "generator current",
-            Channel::FuelLph => "fuel rate",
-            Channel::EngineRpm => "engine speed",
-        }
-    }
-
-    /// Accepted range `(lo, hi)` and what it means, for the range check.
-    fn range(self) -> (f64, f64, &'static str) {
-        match self {
-            Channel::BatteryA => (-5000.0, 5000.0, "a current within ±5000 A"),
-            Channel::BatteryV => (0.0, 1000.0, "a voltage in [0, 1000] V"),
-            Channel::Soc => (
-                0.0,
-                1.0,
-                "a fraction in [0, 1] (a percentage must be divided by 100)",
-            ),
-            Channel::GeneratorA => (-5000.0, 5000.0, "a current within ±5000 A"),
-            Channel::FuelLph => (0.0, 500.0, "a fuel rate in [0, 500] L/h"),
-            Channel::EngineRpm => (0.0, 20000.0, "an engine speed in [0, 20000] rpm"),
-        }
-    }
-
-    /// Whether the channel is a state at the end of a step (SOC) rather than a rate over it.
-    pub fn is_state(self) -> bool {
-        self == Channel::Soc
-    }
+/// The accepted range `(lo, hi)` of a measured channel in the `time_s` format and what it
+/// means, for the range check; `None` for a channel the format does not read (it reads
+/// [`Channel::COMPARED`]). The format's own documented ranges (docs/calibration.md): wider
+/// than the telematics cleaner's [`Channel::range`] for `generator_a` (±5000 A) and
+/// `engine_rpm` (to 20000 rpm).
+fn time_s_range(ch: Channel) -> Option<(f64, f64, &'static str)> {
+    Some(match ch {
+        Channel::BatteryA => (-5000.0, 5000.0, "a current within ±5000 A"),
+        Channel::BatteryV => (0.0, 1000.0, "a voltage in [0, 1000] V"),
+        Channel::Soc => (
+            0.0,
+            1.0,
+            "a fraction in [0, 1] (a percentage must be divided by 100)",
+        ),
+        Channel::GeneratorA => (-5000.0, 5000.0, "a current within ±5000 A"),
+        Channel::FuelLph => (0.0, 500.0, "a fuel rate in [0, 500] L/h"),
+        Channel::EngineRpm => (0.0, 20000.0, "an engine speed in [0, 20000] rpm"),
+        _ => return None,
+    })
 }
 
 /// Largest service load accepted, W.
 pub const MAX_SERVICE_W: f64 = 100_000.0;
-
-/// Shortest interval between two samples that can be a gap, s (with the 2 × median rule).
-pub const GAP_MIN_S: f64 = 2.0;
 
 /// A stretch of a log without measurements: the samples of the 1 s grid strictly between
 /// two logged samples more than a gap apart.
@@ -224,9 +164,9 @@ impl Log {
             })?;
         let grade_c = rd.column("grade");
         let service_c = rd.column("service_w");
-        let chan_c: Vec<(Channel, usize)> = Channel::ALL
-            .iter()
-            .filter_map(|ch| rd.column(ch.column()).map(|c| (*ch, c)))
+        let chan_c: Vec<(Channel, usize, (f64, f64, &str))> = Channel::COMPARED
+            .into_iter()
+            .filter_map(|ch| Some((ch, rd.column(ch.name())?, time_s_range(ch)?)))
             .collect();
         let mut t = Vec::new();
         let mut lines = Vec::new();
@@ -234,7 +174,7 @@ impl Log {
         let mut g = Vec::new();
         let mut s = Vec::new();
         let mut chans: BTreeMap<Channel, Vec<f64>> =
-            chan_c.iter().map(|(ch, _)| (*ch, Vec::new())).collect();
+            chan_c.iter().map(|(ch, ..)| (*ch, Vec::new())).collect();
         for row in rd.rows() {
             let row = row?;
             let line = row.line;
@@ -295,9 +235,8 @@ impl Log {
                     false,
                 )?);
             }
-            for (ch, c) in &chan_c {
-                let (lo, hi, what) = ch.range();
-                let x = num(*c, ch.column(), lo, hi, what, true)?;
+            for (ch, c, (lo, hi, what)) in &chan_c {
+                let x = num(*c, ch.name(), *lo, *hi, what, true)?;
                 chans.get_mut(ch).expect("channel").push(x);
             }
         }
@@ -330,8 +269,8 @@ impl Log {
     /// Its gaps were judged by the cleaner (filled up to `log.gap_s`, longer ones parked).
     pub fn from_day(day: &LoggedDay, notes: Vec<String>) -> Log {
         let cycle = day.driven_cycle();
-        let cut = |name: &str| {
-            day.channel(name)
+        let cut = |ch: Channel| {
+            day.channel(ch)
                 .map(|c| crate::cycle::log::cut_parked(&c.values, &day.parked))
         };
         let mut notices = notes;
@@ -342,10 +281,10 @@ impl Log {
             time_s: (0..cycle.speed_mps.len()).map(|k| k as f64).collect(),
             speed_mps: cycle.speed_mps,
             grade: cycle.grade,
-            service_w: cut("service_w"),
-            channels: Channel::ALL
-                .iter()
-                .filter_map(|ch| cut(ch.column()).map(|v| (*ch, v)))
+            service_w: cut(Channel::ServiceW),
+            channels: Channel::COMPARED
+                .into_iter()
+                .filter_map(|ch| cut(ch).map(|v| (ch, v)))
                 .collect(),
             gaps: Vec::new(),
             notices,
@@ -471,13 +410,10 @@ impl Log {
 /// The gaps of a log with sample times `t` (s, increasing; any origin) and file `lines`,
 /// with grid samples counted from `t[0]` on the 1 s grid that `regrid` makes.
 fn find_gaps(t: &[f64], lines: &[u64]) -> Vec<Gap> {
-    let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    if dt.is_empty() {
+    let Some(median) = median_interval_s(t) else {
         return Vec::new();
-    }
-    dt.sort_by(f64::total_cmp);
-    let median = dt[dt.len() / 2];
-    let limit = GAP_MIN_S.max(2.0 * median);
+    };
+    let limit = gap_limit_s(median);
     let t0 = t[0];
     t.windows(2)
         .enumerate()

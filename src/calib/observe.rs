@@ -59,7 +59,8 @@
 //! the command's `--service`. A trace observation on a log with an `soc` column starts the
 //! model at the log's first SOC. Main types: [`ObservationSet`], [`Observation`], [`Quantity`].
 
-use super::log::{Channel, Log};
+use super::log::Log;
+use crate::cycle::log::Channel;
 use crate::cycle::{self, DriveCycle, LogOptions, ServiceLoad};
 use crate::design::Design;
 use crate::error::{InputError, read_text, toml_error};
@@ -661,10 +662,7 @@ impl ObservationSet {
                     }
                     soc_initial = l.initial_soc();
                     l.on_steps(ch).ok_or_else(|| {
-                        err(
-                            "quantity",
-                            format!("the log has no `{}` column", ch.column()),
-                        )
+                        err("quantity", format!("the log has no `{}` column", ch.name()))
                     })?
                 } else {
                     // A RAPS van on a measured log starts where the log does, whatever it measures.

@@ -19,7 +19,8 @@
 //! inputs, but what lies between two samples far apart was not measured.
 
 use super::CalibError;
-use super::log::{Channel, Gap, Log};
+use super::log::{Gap, Log};
+use crate::cycle::log::Channel;
 use crate::design::Design;
 use crate::nonfinite;
 use crate::report::doc::{Block, Table};
@@ -120,7 +121,7 @@ pub fn validate(case: &Case, log: &Log, design: Option<&Design>) -> Result<Valid
         return Err(CalibError::Problem(format!(
             "{}: no measured channel: expected one of {}",
             log.source,
-            Channel::ALL.map(|c| c.column()).join(", ")
+            Channel::COMPARED.map(Channel::name).join(", ")
         )));
     }
     let mut rows = Vec::with_capacity(case.len());
@@ -147,14 +148,14 @@ pub fn validate(case: &Case, log: &Log, design: Option<&Design>) -> Result<Valid
         .iter()
         .find(|m| m.0 == Channel::BatteryV)
         .map(|m| m.1.clone());
-    for ch in Channel::ALL {
+    for ch in Channel::COMPARED {
         let Some(meas) = log.on_steps(ch) else {
             continue;
         };
         let Some((_, sim)) = model.iter().find(|m| m.0 == ch) else {
             notices.push(format!(
                 "{} is measured but the conventional van has no such channel: give --design to compare it",
-                ch.column()
+                ch.name()
             ));
             continue;
         };
@@ -171,7 +172,7 @@ pub fn validate(case: &Case, log: &Log, design: Option<&Design>) -> Result<Valid
         let n = ok.len();
         let gap_steps = log.gap_steps(ch).iter().filter(|x| **x).count();
         if n == 0 {
-            notices.push(format!("{}: every sample is missing", ch.column()));
+            notices.push(format!("{}: every sample is missing", ch.name()));
             continue;
         }
         let diff: Vec<f64> = ok.iter().map(|&k| sim[k] - meas[k]).collect();
@@ -239,20 +240,21 @@ pub fn validate(case: &Case, log: &Log, design: Option<&Design>) -> Result<Valid
                     "measured |ΔSOC|",
                 ))
             }
-            Channel::BatteryV | Channel::EngineRpm => None,
+            // Battery voltage, engine speed: errors only.
+            _ => None,
         };
         let missing = meas.len() - n - gap_steps;
         if missing > 0 {
             notices.push(format!(
                 "{}: {} of {} samples missing",
-                ch.column(),
+                ch.name(),
                 missing,
                 meas.len()
             ));
         }
         channels.push(ChannelResult {
             channel: ch,
-            unit: ch.unit(),
+            unit: ch.label_unit(),
             samples: n,
             gap_steps,
             rmse,
@@ -341,7 +343,7 @@ pub fn blocks(v: &Validation, command: &str) -> Result<Vec<Block>, CalibError> {
             None => Default::default(),
         };
         t.rows.push(vec![
-            format!("{} [{}]", c.channel.column(), c.unit),
+            format!("{} [{}]", c.channel.name(), c.unit),
             c.samples.to_string(),
             g(c.rmse),
             g(c.bias),
@@ -361,7 +363,7 @@ pub fn blocks(v: &Validation, command: &str) -> Result<Vec<Block>, CalibError> {
     for c in &v.channels {
         let svg = plots::overlay(
             &format!("{}: measured and model", c.channel.title()),
-            &desc(c.channel.column(), c.unit),
+            &desc(c.channel.name(), c.unit),
             &c.time_s,
             &c.measured,
             &c.model,
@@ -369,7 +371,7 @@ pub fn blocks(v: &Validation, command: &str) -> Result<Vec<Block>, CalibError> {
         )?;
         b.push(Block::Figure {
             half: false,
-            file: format!("{}.svg", c.channel.column()),
+            file: format!("{}.svg", c.channel.name()),
             caption: format!(
                 "{}: measured (blue) and model (orange); RMSE {} {}, bias {} {}",
                 c.channel.title(),

@@ -12,7 +12,7 @@
 
 use super::manifest::{Fleet, FleetVehicle};
 use super::{FleetDay, FleetError};
-use crate::cycle::log::cut_parked;
+use crate::cycle::log::{Channel, cut_parked};
 use crate::cycle::service::ServiceKind;
 use crate::cycle::{DriveCycle, ServiceLoad};
 use crate::error::InputError;
@@ -81,7 +81,7 @@ pub fn prepare(fleet: &Fleet, day: FleetDay) -> PreparedDay {
     let measured = day
         .channels
         .iter()
-        .find(|c| c.name == "service_w")
+        .find(|c| c.channel == Channel::ServiceW)
         .filter(|c| c.values.len() == n);
     let service = match measured {
         Some(c) => ServiceLoad {

@@ -7,7 +7,7 @@
 
 use super::manifest::{Cargo, DaySource, Fleet, FleetVehicle};
 use super::synth;
-use crate::cycle::log::{self, Channel, CleaningReport};
+use crate::cycle::log::{self, CleaningReport, MeasuredChannel};
 use crate::cycle::{self, DriveCycle, ServiceLoad};
 use crate::error::InputError;
 use std::collections::VecDeque;
@@ -33,7 +33,7 @@ pub struct FleetDay {
     /// vehicle's service load).
     pub measured_service: Option<ServiceLoad>,
     /// Measured channels of logged days.
-    pub channels: Vec<Channel>,
+    pub channels: Vec<MeasuredChannel>,
     /// Parked ranges of logged days.
     pub parked: Vec<(usize, usize)>,
     /// The cleaning report of the day's log file (shared by its days).

@@ -1,6 +1,7 @@
 //! Fleet manifests: the worked example resolves and streams; every kind of bad manifest gives
 //! an error naming file:line:field; the generator catalogue validates.
 
+use raps::cycle::log::Channel;
 use raps::fleet::manifest::{Cargo, DaySource};
 use raps::fleet::{Fleet, Fuel, GeneratorCatalogue};
 
@@ -34,7 +35,12 @@ fn worked_example_resolves_and_streams() {
     assert_eq!(days[0].cargo_mass_kg, 350.0);
     assert_eq!(days[1].cargo_mass_kg, 500.0);
     assert!(days[0].measured_service.is_some());
-    assert!(days[0].channels.iter().any(|c| c.name == "fuel_lph"));
+    assert!(
+        days[0]
+            .channels
+            .iter()
+            .any(|c| c.channel == Channel::FuelLph)
+    );
     assert_eq!(days[0].parked.len(), 1);
     let r = days[0].report.as_ref().unwrap();
     assert_eq!(

@@ -1,7 +1,7 @@
 //! Telematics CSV logs: timestamps, units, resampling, gaps, days, grade and the cleaning
 //! counts of every dirty-data class, and errors naming file:line:field.
 
-use raps::cycle::log::{self, DaySplit, GapRule, LogOptions, haversine_m};
+use raps::cycle::log::{self, Channel, DaySplit, GapRule, LogOptions, haversine_m};
 use raps::cycle::{self, stats};
 
 /// Defaults, but days as short as 1 s (the tests use short logs).
@@ -289,9 +289,9 @@ fn cleaning_counts_each_dirty_class() {
     assert_eq!(r.rows_used, 10);
     let d = &l.days[0];
     assert!(d.cycle.speed_mps.iter().all(|v| *v <= 45.0));
-    assert!((d.channel("soc").unwrap().values[0] - 0.9).abs() < 1e-12);
+    assert!((d.channel(Channel::Soc).unwrap().values[0] - 0.9).abs() < 1e-12);
     assert_eq!(
-        d.channel("engine_rpm").unwrap().values.len(),
+        d.channel(Channel::EngineRpm).unwrap().values.len(),
         d.cycle.speed_mps.len()
     );
     assert!(r.summary().len() > 5);

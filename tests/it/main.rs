@@ -62,5 +62,6 @@ mod study;
 mod sweep;
 mod sweep_verify;
 mod synth;
+mod tidy;
 mod uncertainty;
 mod validate_log;

@@ -3,7 +3,7 @@
 //! way everywhere, `--cycle` taking logs, and outputs that never overwrite inputs. The
 //! synthetic exports (`raps::fleet::synth_export`) carry their truth by construction.
 
-use raps::cycle::log::{self, LogOptions, Profile};
+use raps::cycle::log::{self, Channel, LogOptions, Profile};
 use raps::cycle::{self, stats};
 use raps::fleet::synth::{self, SynthClass};
 use raps::fleet::synth_export::{self, ExportOptions, Truth};
@@ -68,7 +68,7 @@ fn geotab_style_csv_gives_the_truth() {
         assert!(r.ignored_columns.is_empty(), "{:?}", r.ignored_columns);
         assert!(r.gaps_idle > 0, "throttled standstill logging is idling");
         assert_eq!(
-            l.days[0].channel("ignition").map(|c| c.values.len()),
+            l.days[0].channel(Channel::Ignition).map(|c| c.values.len()),
             Some(l.days[0].cycle.speed_mps.len())
         );
         eprintln!("{line}");
@@ -369,9 +369,12 @@ fn fuel_channels_and_gpx_speed_are_kept() {
     )
     .unwrap();
     let d = &l.days[0];
-    assert_eq!(d.channel("fuel_lph").unwrap().values, vec![1.2, 3.0, 9.0]);
-    assert_eq!(d.channel("total_fuel_l").unwrap().values[2], 1000.003);
-    assert_eq!(d.channel("idle_fuel_l").unwrap().values[0], 200.0);
+    assert_eq!(
+        d.channel(Channel::FuelLph).unwrap().values,
+        vec![1.2, 3.0, 9.0]
+    );
+    assert_eq!(d.channel(Channel::TotalFuelL).unwrap().values[2], 1000.003);
+    assert_eq!(d.channel(Channel::IdleFuelL).unwrap().values[0], 200.0);
     let gpx = "<gpx><trk><trkseg>\
         <trkpt lat=\"43.45\" lon=\"-80.49\"><time>2024-05-01T08:00:00Z</time><extensions><gpxtpx:TrackPointExtension><gpxtpx:speed>0</gpxtpx:speed></gpxtpx:TrackPointExtension></extensions></trkpt>\
         <trkpt lat=\"43.45\" lon=\"-80.49\"><time>2024-05-01T08:00:01Z</time><extensions><gpxtpx:TrackPointExtension><gpxtpx:speed>5</gpxtpx:speed></gpxtpx:TrackPointExtension></extensions></trkpt>\

@@ -1,9 +1,10 @@
 //! `raps validate`: the model on a log's inputs against its measured channels.
 
 use crate::calibrate::data;
-use raps::calib::log::{Channel, Log};
+use raps::calib::log::Log;
 use raps::calib::{synth, validate};
 use raps::cycle::ServiceLoad;
+use raps::cycle::log::Channel;
 use raps::design::Design;
 use raps::sim::Case;
 

@@ -2,6 +2,7 @@
 //! are sorted, de-duplicated, de-spiked (speed) or de-jumped (GPS), turned into cumulative
 //! distance, cut into days by the gap and day rules, and handed to [`super::resample`].
 
+use super::channel::{Channel, gap_limit_s, median_interval_s};
 use super::engine::{self, Span};
 use super::geo::haversine_m;
 use super::raw::{Raw, RawLog};
@@ -10,10 +11,6 @@ use super::smooth;
 use super::still;
 use super::{DaySplit, GapRule, Log, LogOptions, MAX_DURATION_S, MAX_LOG_SPAN_S, resample};
 use crate::error::InputError;
-
-/// Intervals longer than this, and than twice the logger's median interval, count as gaps
-/// (1 Hz loggers jitter by a fraction of a second), s.
-pub const GAP_MIN_S: f64 = 2.0;
 
 /// Samples closer than this in time are duplicates, s.
 const SAME_TIME_S: f64 = 1e-3;
@@ -81,10 +78,9 @@ pub(crate) fn finish(mut raw: RawLog, opts: &LogOptions) -> Result<Log, InputErr
     }
 
     // The logger's own sampling interval (median); gaps are intervals well beyond it.
-    let mut dts: Vec<f64> = s.windows(2).map(|w| w[1].t_s - w[0].t_s).collect();
-    dts.sort_by(f64::total_cmp);
-    rep.sample_interval_s = dts.get(dts.len() / 2).copied().unwrap_or(1.0);
-    let gap_min_s = GAP_MIN_S.max(2.0 * rep.sample_interval_s);
+    let times: Vec<f64> = s.iter().map(|r| r.t_s).collect();
+    rep.sample_interval_s = median_interval_s(&times).unwrap_or(1.0);
+    let gap_min_s = gap_limit_s(rep.sample_interval_s);
     rep.resampled |= (rep.sample_interval_s - 1.0).abs() > 1e-6;
 
     // Engine state and gaps, then the driven distance (position logs).
@@ -336,7 +332,7 @@ fn sanity(d: &super::LoggedDay, rep: &mut CleaningReport) {
         ));
     }
     let km: f64 = v.windows(2).map(|w| 0.5 * (w[0] + w[1])).sum::<f64>() / 1000.0;
-    if let Some(c) = d.channel("odometer_m") {
+    if let Some(c) = d.channel(Channel::OdometerM) {
         let odo_km = (c.values.last().copied().unwrap_or(0.0)
             - c.values.first().copied().unwrap_or(0.0))
             / 1000.0;

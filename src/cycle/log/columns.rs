@@ -1,8 +1,9 @@
 //! The CSV row reader: each line becomes a [`Raw`] sample with range-checked numbers, by
 //! the columns [`super::recognise`] found in the header.
 
+use super::channel::{CHANNEL_COUNT, Channel};
 use super::clock::Clock;
-use super::raw::{CHANNELS, IGNITION, Raw, RawLog};
+use super::raw::{Raw, RawLog};
 use super::recognise::{Columns, Profile, TimeKind, recognise};
 use super::report::CleaningReport;
 use super::timefmt::{self, Stamp};
@@ -86,9 +87,9 @@ pub(crate) fn read_csv(file: &str, text: &str, opts: &LogOptions) -> Result<RawL
     };
     report.ignored_columns = cols.ignored.clone();
     report.notices = cols.notices.clone();
-    let mut present = [false; CHANNELS.len()];
+    let mut present = [false; CHANNEL_COUNT];
     for c in &cols.channels {
-        present[c.2] = true;
+        present[c.2.index()] = true;
     }
     let mut out = RawLog {
         file: file.to_string(),
@@ -262,7 +263,7 @@ fn read_extras(
     record: &csv::StringRecord,
     cols: &Columns,
     err: &dyn Fn(&str, String) -> InputError,
-) -> Result<(f64, [f64; CHANNELS.len()]), InputError> {
+) -> Result<(f64, [f64; CHANNEL_COUNT]), InputError> {
     let field = |i: usize| record.get(i).unwrap_or("");
     let mut elevation = f64::NAN;
     if let Some((ec, ename, scale)) = &cols.elevation
@@ -280,29 +281,29 @@ fn read_extras(
         }
         elevation = m;
     }
-    let mut channels = [f64::NAN; CHANNELS.len()];
+    let mut channels = [f64::NAN; CHANNEL_COUNT];
     for (ci, cname, ch, scale) in &cols.channels {
-        let value = if *ch == IGNITION {
+        let value = if *ch == Channel::Ignition {
             state(field(*ci))
         } else {
             number(field(*ci))
         };
         if let Some(v) = value.map_err(|m| err(cname, m))? {
             let x = v * scale;
-            let d = &CHANNELS[*ch];
-            if !(d.min..=d.max).contains(&x) {
+            let (min, max) = ch.range();
+            if !(min..=max).contains(&x) {
                 return Err(err(
                     cname,
                     format!(
                         "expected {} in [{}, {}] {}, found {v}",
-                        d.name,
-                        d.min / scale,
-                        d.max / scale,
-                        d.unit
+                        ch.name(),
+                        min / scale,
+                        max / scale,
+                        ch.unit()
                     ),
                 ));
             }
-            channels[*ch] = x;
+            channels[ch.index()] = x;
         }
     }
     Ok((elevation, channels))

@@ -18,8 +18,9 @@
 //!    [`LogOptions::standstill_logging_s`] when stated) is idled; a longer one is parked.
 
 use super::LogOptions;
+use super::channel::{CHANNEL_COUNT, Channel};
 use super::geo::haversine_m;
-use super::raw::{CHANNELS, ENGINE_RPM, IGNITION, Raw};
+use super::raw::Raw;
 use super::report::CleaningReport;
 
 /// What the stretch between two consecutive samples was.
@@ -48,15 +49,17 @@ const STILL_MPS: f64 = 0.3;
 /// over missing values (and backward before the first known one).
 fn engine_states(
     s: &[Raw],
-    present: &[bool; CHANNELS.len()],
+    present: &[bool; CHANNEL_COUNT],
     opts: &LogOptions,
 ) -> Option<Vec<bool>> {
-    let raw: Vec<f64> = if present[IGNITION] {
-        s.iter().map(|r| r.channels[IGNITION]).collect()
-    } else if present[ENGINE_RPM] {
+    let raw: Vec<f64> = if present[Channel::Ignition.index()] {
+        s.iter()
+            .map(|r| r.channels[Channel::Ignition.index()])
+            .collect()
+    } else if present[Channel::EngineRpm.index()] {
         s.iter()
             .map(|r| {
-                let v = r.channels[ENGINE_RPM];
+                let v = r.channels[Channel::EngineRpm.index()];
                 if v.is_finite() {
                     (v >= opts.engine_on_rpm) as u8 as f64
                 } else {
@@ -86,7 +89,7 @@ fn engine_states(
 pub(crate) fn judge(
     s: &[Raw],
     has_speed: bool,
-    present: &[bool; CHANNELS.len()],
+    present: &[bool; CHANNEL_COUNT],
     opts: &LogOptions,
     gap_min_s: f64,
     rep: &mut CleaningReport,
@@ -115,7 +118,7 @@ pub(crate) fn judge(
     let states = engine_states(s, present, opts);
     let mut off = vec![false; n];
     if let Some(on) = &states {
-        rep.engine_source = if present[IGNITION] {
+        rep.engine_source = if present[Channel::Ignition.index()] {
             "ignition".into()
         } else {
             "engine_rpm".into()

@@ -8,8 +8,9 @@
 //! No distance is counted between track segments (a segment is one continuous recording).
 //! Errors name the file, the line of the `<trkpt>` and the field (`trkpt.lat`, `trkpt.time`).
 
+use super::channel::CHANNEL_COUNT;
 use super::clock::Clock;
-use super::raw::{CHANNELS, Raw, RawLog};
+use super::raw::{Raw, RawLog};
 use super::report::CleaningReport;
 use super::timefmt::parse_iso;
 use super::{Log, LogOptions, MAX_SPEED_MPS, Profile};
@@ -184,7 +185,7 @@ pub fn parse(file: &str, text: &str, opts: &LogOptions) -> Result<Log, InputErro
                 lat_deg: lat,
                 lon_deg: lon,
                 elevation_m: elevation,
-                channels: [f64::NAN; CHANNELS.len()],
+                channels: [f64::NAN; CHANNEL_COUNT],
                 segment,
             });
         }
@@ -213,7 +214,7 @@ pub fn parse(file: &str, text: &str, opts: &LogOptions) -> Result<Log, InputErro
         samples,
         has_speed,
         has_elevation,
-        channels_present: [false; CHANNELS.len()],
+        channels_present: [false; CHANNEL_COUNT],
         time_field: "trkpt.time".into(),
         report,
         undated: false,

@@ -22,7 +22,7 @@
 //!    negative speeds down to −0.5 m/s are sensor noise, set to 0 (`negative_speed_clamped`).
 //!    Text that is not a number, an infinite value, or a value outside its physical range (speed
 //!    above [`MAX_SPEED_MPS`], latitude outside ±90°, elevation outside −500…9000 m, a channel
-//!    outside its [`CHANNELS`] range) is an [`InputError`] naming file:line:field.
+//!    outside its [`Channel::range`]) is an [`InputError`] naming file:line:field.
 //! 2. Time order: rows are sorted by time (`out_of_order` counts rows earlier than a row before
 //!    them); rows at the same time as an earlier row are dropped, the first kept (`duplicates`).
 //!    A log spanning more than [`MAX_LOG_SPAN_S`] (366 days) is refused.
@@ -67,6 +67,7 @@
 //! More than half the rows unusable (malformed, missing, no fix, GPS jumps) is an error, not
 //! a log with a few samples left.
 
+mod channel;
 mod clean;
 mod clock;
 mod columns;
@@ -83,9 +84,9 @@ mod still;
 mod timefmt;
 mod vocab;
 
+pub use channel::{CHANNEL_COUNT, Channel, GAP_MIN_S, gap_limit_s, median_interval_s};
 pub use engine::{MOVING_MPS, OFF_MOVING_MPS};
 pub use geo::{EARTH_RADIUS_M, destination, haversine_m};
-pub use raw::{CHANNELS, ChannelDef};
 pub use recognise::{Profile, looks_like_log};
 pub use report::CleaningReport;
 
@@ -180,7 +181,7 @@ pub struct LogOptions {
     /// `obd` (OBD-II/J1939), `gpx` (GPX with a speed on every point).
     pub profile: Profile,
     /// Explicit column mapping, role → header: roles `time`, `speed`, `lat`, `lon`,
-    /// `elevation` and the channel names of [`CHANNELS`] (`ignition`, `fuel_lph`, …).
+    /// `elevation` and the channel names of [`Channel`] (`ignition`, `fuel_lph`, …).
     pub columns: BTreeMap<String, String>,
     /// Units of mapped columns, role → unit (`speed = "km/h"`, `time = "ms"`).
     pub units: BTreeMap<String, String>,
@@ -298,12 +299,9 @@ impl LogOptions {
 
 /// A measured per-second channel of a day, kept for comparing the model with the vehicle.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Channel {
-    /// Canonical name (`fuel_lph`, `battery_a`, …; see [`CHANNELS`]).
-    pub name: String,
-    /// Unit of the values.
-    pub unit: String,
-    /// One value per sample of the day's cycle.
+pub struct MeasuredChannel {
+    pub channel: Channel,
+    /// One value per sample of the day's cycle, in [`Channel::unit`].
     pub values: Vec<f64>,
 }
 
@@ -322,7 +320,7 @@ pub struct LoggedDay {
     /// gives local times without an offset).
     pub start_unix_s: f64,
     /// Measured channels present in the log, aligned with the cycle's samples.
-    pub channels: Vec<Channel>,
+    pub channels: Vec<MeasuredChannel>,
     /// Sample ranges `[start, end)` parked with the ignition off (gaps, [`GapRule::Park`]).
     pub parked: Vec<(usize, usize)>,
     /// First and last line (CSV) of the rows used for this day.
@@ -330,14 +328,14 @@ pub struct LoggedDay {
 }
 
 impl LoggedDay {
-    /// The channel called `name`, if the log has it.
-    pub fn channel(&self, name: &str) -> Option<&Channel> {
-        self.channels.iter().find(|c| c.name == name)
+    /// The values of channel `ch`, if the log has it.
+    pub fn channel(&self, ch: Channel) -> Option<&MeasuredChannel> {
+        self.channels.iter().find(|c| c.channel == ch)
     }
 
     /// The measured service load (`service_w` channel) as a per-second [`ServiceLoad`].
     pub fn service_load(&self) -> Option<ServiceLoad> {
-        let c = self.channel("service_w")?;
+        let c = self.channel(Channel::ServiceW)?;
         Some(ServiceLoad {
             name: format!("{}_service", self.cycle.name),
             source: self.cycle.source.clone(),
@@ -354,7 +352,7 @@ impl LoggedDay {
     /// The measured service load of the day as the model simulates it: [`Self::service_load`]
     /// with the parked stretches cut as [`Self::driven_cycle`] cuts them.
     pub fn driven_service_load(&self) -> Option<ServiceLoad> {
-        let c = self.channel("service_w")?;
+        let c = self.channel(Channel::ServiceW)?;
         Some(ServiceLoad {
             name: format!("{}_service", self.cycle.name),
             source: self.cycle.source.clone(),

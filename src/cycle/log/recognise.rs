@@ -9,8 +9,8 @@
 //! error listing both. A speed or channel whose unit is neither in its header nor given by
 //! the profile is an error naming the column. Every column not used is listed with why.
 
+use super::channel::Channel;
 use super::header::{Header, unit_of};
-use super::raw::CHANNELS;
 pub use super::vocab::Profile;
 pub(crate) use super::vocab::TimeKind;
 use super::vocab::{Claim, EPOCH_TIME, ISO_TIME, Role, classify, speed_scale};
@@ -25,8 +25,8 @@ pub(crate) struct Columns {
     pub speed: Option<(usize, String, f64)>,
     pub position: Option<(usize, usize)>,
     pub elevation: Option<(usize, String, f64)>,
-    /// Column, header, channel index, scale to the channel's unit.
-    pub channels: Vec<(usize, String, usize, f64)>,
+    /// Column, header, channel, scale to the channel's unit.
+    pub channels: Vec<(usize, String, Channel, f64)>,
     /// Headers not used.
     pub ignored: Vec<String>,
     /// Why each was not used, and which profile and mapping applied.
@@ -40,7 +40,7 @@ fn role_named(name: &str) -> Option<Role> {
         "lat" => Role::Lat,
         "lon" => Role::Lon,
         "elevation" => Role::Elevation,
-        c => Role::Channel(CHANNELS.iter().position(|d| d.name == c)?),
+        c => Role::Channel(Channel::named(c)?),
     })
 }
 
@@ -104,19 +104,19 @@ fn mapped_claim(role: Role, h: &Header, unit: Option<&str>, profile: Profile) ->
 }
 
 /// A stem that [`classify`] reads as channel `c`.
-fn canonical_stem(c: usize) -> &'static str {
-    match CHANNELS[c].name {
-        "engine_rpm" => "engine_rpm",
-        "service_w" => "service",
-        "fuel_lph" => "fuel_rate",
-        "battery_a" => "battery_current",
-        "battery_v" => "battery_voltage",
-        "soc" => "soc",
-        "generator_a" => "generator_current",
-        "ignition" => "ignition",
-        "total_fuel_l" => "total_fuel",
-        "idle_fuel_l" => "idle_fuel",
-        _ => "odometer",
+fn canonical_stem(c: Channel) -> &'static str {
+    match c {
+        Channel::EngineRpm => "engine_rpm",
+        Channel::ServiceW => "service",
+        Channel::FuelLph => "fuel_rate",
+        Channel::BatteryA => "battery_current",
+        Channel::BatteryV => "battery_voltage",
+        Channel::Soc => "soc",
+        Channel::GeneratorA => "generator_current",
+        Channel::Ignition => "ignition",
+        Channel::TotalFuelL => "total_fuel",
+        Channel::IdleFuelL => "idle_fuel",
+        Channel::OdometerM => "odometer",
     }
 }
 
@@ -163,7 +163,7 @@ pub(crate) fn recognise(
                 format!("log.columns.{role_name}"),
                 format!(
                     "expected one of time, speed, lat, lon, elevation, {}",
-                    CHANNELS.map(|c| c.name).join(", ")
+                    Channel::ALL.map(Channel::name).join(", ")
                 ),
             )
         })?;
@@ -300,8 +300,8 @@ pub(crate) fn recognise(
     }
     let elevation = take("elevation")?.map(|(i, h, s, _)| (i, h, s));
     let mut channels = Vec::new();
-    for def in CHANNELS.iter() {
-        if let Some((i, h, s, Role::Channel(c))) = take(def.name)? {
+    for ch in Channel::ALL {
+        if let Some((i, h, s, Role::Channel(c))) = take(ch.name())? {
             channels.push((i, h, c, s));
         }
     }

@@ -3,8 +3,8 @@
 //! elevation or a channel — at what scale and rank. [`super::recognise`] weighs the claims of
 //! a whole header line.
 
+use super::channel::Channel;
 use super::header::Header;
-use super::raw::{CHANNELS, IGNITION};
 use serde::{Deserialize, Serialize};
 
 /// A vendor's export conventions (`log.profile`).
@@ -79,7 +79,7 @@ pub(crate) enum Role {
     Lat,
     Lon,
     Elevation,
-    Channel(usize),
+    Channel(Channel),
 }
 
 impl Role {
@@ -90,7 +90,7 @@ impl Role {
             Role::Lat => "lat",
             Role::Lon => "lon",
             Role::Elevation => "elevation",
-            Role::Channel(c) => CHANNELS[c].name,
+            Role::Channel(c) => c.name(),
         }
     }
 }
@@ -226,12 +226,11 @@ pub(crate) fn classify(h: &Header, profile: Profile) -> Option<Claim> {
         };
         return claim(Role::Elevation, scale, 1);
     }
-    let ch = |name: &str| CHANNELS.iter().position(|c| c.name == name).unwrap_or(0);
     // Engine speed.
     if (is(&["engine_rpm", "rpm", "engine_speed"]) && matches!(unit, None | Some("rpm")))
         || (stem == "engine" && unit == Some("rpm"))
     {
-        return claim(Role::Channel(ch("engine_rpm")), Ok(1.0), 1);
+        return claim(Role::Channel(Channel::EngineRpm), Ok(1.0), 1);
     }
     if is(&[
         "ignition",
@@ -246,7 +245,7 @@ pub(crate) fn classify(h: &Header, profile: Profile) -> Option<Claim> {
         "key_state",
     ]) && unit.is_none()
     {
-        return claim(Role::Channel(IGNITION), Ok(1.0), 1);
+        return claim(Role::Channel(Channel::Ignition), Ok(1.0), 1);
     }
     if is(&[
         "service",
@@ -261,7 +260,7 @@ pub(crate) fn classify(h: &Header, profile: Profile) -> Option<Claim> {
             Some(u) => wrong(u, "power"),
             None => needs("service power", "kW"),
         };
-        return claim(Role::Channel(ch("service_w")), scale, 1);
+        return claim(Role::Channel(Channel::ServiceW), scale, 1);
     }
     let rate = is(&[
         "fuel_rate",
@@ -280,11 +279,11 @@ pub(crate) fn classify(h: &Header, profile: Profile) -> Option<Claim> {
                 .ok_or(())
                 .or_else(|()| needs("fuel rate", "L/h")),
         };
-        return claim(Role::Channel(ch("fuel_lph")), scale, 1);
+        return claim(Role::Channel(Channel::FuelLph), scale, 1);
     }
-    for (name, stems) in [
+    for (ch, stems) in [
         (
-            "idle_fuel_l",
+            Channel::IdleFuelL,
             &[
                 "idle_fuel",
                 "idle_fuel_used",
@@ -294,7 +293,7 @@ pub(crate) fn classify(h: &Header, profile: Profile) -> Option<Claim> {
             ][..],
         ),
         (
-            "total_fuel_l",
+            Channel::TotalFuelL,
             &[
                 "total_fuel",
                 "total_fuel_used",
@@ -315,7 +314,7 @@ pub(crate) fn classify(h: &Header, profile: Profile) -> Option<Claim> {
                     .ok_or(())
                     .or_else(|()| needs("fuel volume", "L")),
             };
-            return claim(Role::Channel(ch(name)), scale, 1);
+            return claim(Role::Channel(ch), scale, 1);
         }
     }
     if is(&[
@@ -332,24 +331,24 @@ pub(crate) fn classify(h: &Header, profile: Profile) -> Option<Claim> {
             Some(u) => wrong(u, "distance"),
             None => needs("odometer", "km"),
         };
-        return claim(Role::Channel(ch("odometer_m")), scale, 1);
+        return claim(Role::Channel(Channel::OdometerM), scale, 1);
     }
     let electric = |bases: &[&str], u: &str, named: &[&str]| {
         (bases.contains(&stem) && unit == Some(u))
             || (is(named) && (unit.is_none() || unit == Some(u)))
     };
     if electric(&["battery"], "a", &["battery_current"]) {
-        return claim(Role::Channel(ch("battery_a")), Ok(1.0), 1);
+        return claim(Role::Channel(Channel::BatteryA), Ok(1.0), 1);
     }
     if electric(&["battery"], "v", &["battery_voltage"]) {
-        return claim(Role::Channel(ch("battery_v")), Ok(1.0), 1);
+        return claim(Role::Channel(Channel::BatteryV), Ok(1.0), 1);
     }
     if electric(
         &["generator", "alternator"],
         "a",
         &["generator_current", "alternator_current"],
     ) {
-        return claim(Role::Channel(ch("generator_a")), Ok(1.0), 1);
+        return claim(Role::Channel(Channel::GeneratorA), Ok(1.0), 1);
     }
     if is(&["soc", "state_of_charge", "battery_soc"]) {
         let scale = match unit {
@@ -357,7 +356,7 @@ pub(crate) fn classify(h: &Header, profile: Profile) -> Option<Claim> {
             Some("pct") => Ok(0.01),
             Some(u) => wrong(u, "state of charge"),
         };
-        return claim(Role::Channel(ch("soc")), scale, 1);
+        return claim(Role::Channel(Channel::Soc), scale, 1);
     }
     None
 }
