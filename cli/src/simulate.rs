@@ -150,6 +150,7 @@ fn ledger_table(conv: &Ledger, raps: Option<&Ledger>) -> String {
 type CapitalLine = fn(&raps::econ::Capital) -> f64;
 type CostTerm = fn(&raps::econ::Costs) -> f64;
 
+// long: the command's table, row by row in the order it prints.
 fn table(case: &Case, e: Option<&Evaluation>) -> String {
     let c = &case.conventional;
     let econ = &case.params.economics;

@@ -145,6 +145,7 @@ impl Sink for LeadersSink {
     }
 }
 
+// long: the command in order: lock and check the output, choose the backend, run, print.
 pub fn run(a: &SweepArgs) -> Result<()> {
     if a.top == 0 {
         bail!("--top: expected at least 1");

@@ -76,6 +76,7 @@ pub struct UncertaintyArgs {
     pub model: ModelArgs,
 }
 
+// long: the command in order: check the folder, load the sources, run, write, print.
 pub fn run(a: &UncertaintyArgs) -> Result<()> {
     report::FOLDER.check(&a.out)?;
     let src = sources(&a.model);

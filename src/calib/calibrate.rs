@@ -63,6 +63,7 @@ pub struct Calibration {
 }
 
 /// Fits `fit` to `obs`, starting from the parameters of `sources`.
+// long: the fit and its result share the residual function and the parameter map.
 pub fn calibrate(
     sources: &ParamSources,
     fit_params: &[FitParam],

@@ -214,6 +214,8 @@ pub fn isotonic(y: &[f64]) -> Vec<f64> {
 }
 
 /// Fits the tables; the fields the bench does not measure come from `base`.
+// long: the bench fit in order (rows, breakpoints, cut-in rule, tables, checks) over one set of
+// rows.
 pub fn fit_generator(
     points: &[BenchPoint],
     base: &Generator,

@@ -163,7 +163,7 @@ impl Log {
                 )
             })?;
         let grade_c = rd.column("grade");
-        let service_c = rd.column("service_w");
+        let service_c = rd.column(Channel::ServiceW.name());
         let chan_c: Vec<(Channel, usize, (f64, f64, &str))> = Channel::COMPARED
             .into_iter()
             .filter_map(|ch| Some((ch, rd.column(ch.name())?, time_s_range(ch)?)))
@@ -228,7 +228,7 @@ impl Log {
             if let Some(c) = service_c {
                 s.push(num(
                     c,
-                    "service_w",
+                    Channel::ServiceW.name(),
                     0.0,
                     MAX_SERVICE_W,
                     "a service load in [0, 100000] W",

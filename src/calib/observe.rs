@@ -220,6 +220,7 @@ fn positive(
 }
 
 /// Expands an entry of a kind into plain measurements (an entry without `kind` is one).
+// long: one arm per observation kind, each a few lines; the kinds read best side by side.
 fn expand(r: Raw, err: &dyn Fn(&str, String) -> InputError) -> Result<Vec<Measure>, InputError> {
     let Some(kind) = r.kind.clone() else {
         return Ok(vec![Measure {
@@ -512,6 +513,8 @@ impl ObservationSet {
     }
 
     /// [`Self::parse`] with the options telematics logs are read with.
+    // long: one pass over the observation entries whose checks share the entry's resolved inputs
+    // and name its TOML line.
     pub fn parse_with(
         file: &str,
         text: &str,

@@ -180,69 +180,9 @@ pub fn validate(case: &Case, log: &Log, design: Option<&Design>) -> Result<Valid
         let bias = diff.iter().sum::<f64>() / n as f64;
         let mean_measured = ok.iter().map(|&k| meas[k]).sum::<f64>() / n as f64;
         let mean_model = ok.iter().map(|&k| sim[k]).sum::<f64>() / n as f64;
-        let sum = |f: &dyn Fn(usize) -> f64| ok.iter().map(|&k| f(k)).sum::<f64>();
-        let cum = |quantity, measured: f64, model: f64, reference: f64, relative_to| Cumulative {
-            quantity,
-            measured,
-            model,
-            error: model - measured,
-            relative_error: (model - measured) / reference,
-            relative_to,
-        };
-        let cumulative = match ch {
-            Channel::BatteryA => match (&batt_v, &model_v) {
-                (Some(vm), Some(vs)) if ok.iter().all(|&k| vm[k].is_finite()) => Some(cum(
-                    "energy_wh",
-                    sum(&|k| vm[k] * meas[k]) / 3600.0,
-                    sum(&|k| vs[k] * sim[k]) / 3600.0,
-                    sum(&|k| (vm[k] * meas[k]).abs()) / 3600.0,
-                    "measured throughput ∫|V·I|dt",
-                )),
-                _ => Some(cum(
-                    "charge_ah",
-                    sum(&|k| meas[k]) / 3600.0,
-                    sum(&|k| sim[k]) / 3600.0,
-                    sum(&|k| meas[k].abs()) / 3600.0,
-                    "measured throughput ∫|I|dt",
-                )),
-            },
-            Channel::GeneratorA => {
-                let m = sum(&|k| meas[k]) / 3600.0;
-                Some(cum(
-                    "charge_ah",
-                    m,
-                    sum(&|k| sim[k]) / 3600.0,
-                    m,
-                    "measured total",
-                ))
-            }
-            Channel::FuelLph => {
-                let m = sum(&|k| meas[k]) / 3600.0;
-                Some(cum(
-                    "fuel_l",
-                    m,
-                    sum(&|k| sim[k]) / 3600.0,
-                    m,
-                    "measured total",
-                ))
-            }
-            Channel::Soc => {
-                let first = log
-                    .initial_soc()
-                    .unwrap_or(case.params.vehicle.control.soc_initial);
-                let last = *ok.last().expect("n > 0");
-                let m = meas[last] - first;
-                Some(cum(
-                    "soc_change",
-                    m,
-                    sim[last] - case.params.vehicle.control.soc_initial,
-                    m.abs(),
-                    "measured |ΔSOC|",
-                ))
-            }
-            // Battery voltage, engine speed: errors only.
-            _ => None,
-        };
+        let soc_initial = case.params.vehicle.control.soc_initial;
+        let soc_start = (log.initial_soc().unwrap_or(soc_initial), soc_initial);
+        let cumulative = cumulative(ch, &ok, &meas, sim, (&batt_v, &model_v), soc_start);
         let missing = meas.len() - n - gap_steps;
         if missing > 0 {
             notices.push(format!(
@@ -278,6 +218,81 @@ pub fn validate(case: &Case, log: &Log, design: Option<&Design>) -> Result<Valid
         notices,
         channels,
     })
+}
+
+/// The cumulative comparison of channel `ch` over the steps `ok` with a measurement:
+/// battery energy (charge without voltages), generator charge, fuel, the change of SOC
+/// from `soc_start` (the log's first SOC, the model's initial one); none for voltage and
+/// engine speed. `volts` are the measured and model battery voltages.
+fn cumulative(
+    ch: Channel,
+    ok: &[usize],
+    meas: &[f64],
+    sim: &[f64],
+    volts: (&Option<Vec<f64>>, &Option<Vec<f64>>),
+    soc_start: (f64, f64),
+) -> Option<Cumulative> {
+    let sum = |f: &dyn Fn(usize) -> f64| ok.iter().map(|&k| f(k)).sum::<f64>();
+    let cum = |quantity, measured: f64, model: f64, reference: f64, relative_to| Cumulative {
+        quantity,
+        measured,
+        model,
+        error: model - measured,
+        relative_error: (model - measured) / reference,
+        relative_to,
+    };
+    match ch {
+        Channel::BatteryA => match volts {
+            (Some(vm), Some(vs)) if ok.iter().all(|&k| vm[k].is_finite()) => Some(cum(
+                "energy_wh",
+                sum(&|k| vm[k] * meas[k]) / 3600.0,
+                sum(&|k| vs[k] * sim[k]) / 3600.0,
+                sum(&|k| (vm[k] * meas[k]).abs()) / 3600.0,
+                "measured throughput ∫|V·I|dt",
+            )),
+            _ => Some(cum(
+                "charge_ah",
+                sum(&|k| meas[k]) / 3600.0,
+                sum(&|k| sim[k]) / 3600.0,
+                sum(&|k| meas[k].abs()) / 3600.0,
+                "measured throughput ∫|I|dt",
+            )),
+        },
+        Channel::GeneratorA => {
+            let m = sum(&|k| meas[k]) / 3600.0;
+            Some(cum(
+                "charge_ah",
+                m,
+                sum(&|k| sim[k]) / 3600.0,
+                m,
+                "measured total",
+            ))
+        }
+        Channel::FuelLph => {
+            let m = sum(&|k| meas[k]) / 3600.0;
+            Some(cum(
+                "fuel_l",
+                m,
+                sum(&|k| sim[k]) / 3600.0,
+                m,
+                "measured total",
+            ))
+        }
+        Channel::Soc => {
+            let (first, initial) = soc_start;
+            let last = *ok.last().expect("n > 0");
+            let m = meas[last] - first;
+            Some(cum(
+                "soc_change",
+                m,
+                sim[last] - initial,
+                m.abs(),
+                "measured |ΔSOC|",
+            ))
+        }
+        // Battery voltage, engine speed: errors only.
+        _ => None,
+    }
 }
 
 fn g(v: f64) -> String {

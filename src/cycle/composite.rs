@@ -140,6 +140,7 @@ pub fn parse(file: &str, text: &str, base: Option<&Path>) -> Result<DriveCycle, 
 }
 
 #[allow(clippy::too_many_arguments)]
+// long: the composite grammar (groups, repeats, segments) in one reader with one error style.
 fn expand(
     file: &str,
     text: &str,

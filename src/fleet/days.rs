@@ -102,6 +102,7 @@ impl<'a> FleetDays<'a> {
     }
 
     /// Produces the next item of the current source, or `None` when it is exhausted.
+    // long: the day stream's state machine, one arm per source kind.
     fn step(&mut self) -> Option<Result<FleetDay, InputError>> {
         let fleet = self.fleet;
         let vi = self.vehicle;

@@ -292,6 +292,7 @@ pub fn run(
 /// Builds the batch's cases and evaluates their pairs within `range`; returns the global
 /// index after the batch.
 #[allow(clippy::too_many_arguments)]
+// long: the batch's cases and their pairs in one index order, which the cut into calls needs.
 fn evaluate_batch(
     fleet: &Fleet,
     designs: &dyn DesignSet,

@@ -268,6 +268,7 @@ impl Fleet {
     }
 }
 
+// long: one check per field of a manifest's vehicle entry, each naming its TOML line.
 fn resolve_vehicle(
     file: &str,
     text: &str,

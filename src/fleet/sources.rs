@@ -82,6 +82,7 @@ pub(crate) fn check_cargo(c: f64) -> Result<(), BadCargo> {
     }
 }
 
+// long: one arm per kind of day source of a manifest, each naming its TOML line.
 pub(crate) fn resolve_days(
     file: &str,
     text: &str,

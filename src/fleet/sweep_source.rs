@@ -85,6 +85,7 @@ impl Source for SweepSource {
         )
     }
 
+    // long: one pass over the fleet's days whose steps share the pass's buffers.
     fn pass(
         &mut self,
         fleet: &Fleet,

@@ -243,6 +243,8 @@ pub fn date_of(index: usize) -> String {
 }
 
 /// One synthetic day of `class` for (seed, vehicle, day index): deterministic.
+// long: the synthetic day over one random stream; splitting would have to thread the stream and
+// keep its draw order.
 pub fn day(class: SynthClass, seed: u64, vehicle: u64, index: u64) -> SynthDay {
     let mut rng = StdRng::seed_from_u64(mix(&[seed, vehicle, index, class as u64]));
     let p = class.params();

@@ -106,6 +106,7 @@ in {m} ({}).",
 }
 
 /// Builds the report's blocks.
+// long: the report's blocks in the order they print.
 pub fn blocks(s: &Study, generated: &str) -> Result<Vec<Block>> {
     let covered: Vec<bool> = s
         .cycles

@@ -408,6 +408,7 @@ reefer on: {})",
 }
 
 /// The section.
+// long: the section's text in the order it prints.
 pub fn section(s: &Study) -> Result<Vec<Block>, ReportError> {
     let mut b = vec![Block::Heading(2, HEADING.into())];
     let days: Vec<(&CycleStudy, &Depends)> = s

@@ -36,6 +36,7 @@ fn convergence(r: &OptResult, label: &str) -> Series {
 }
 
 /// Every figure of cycle `c`, in report order.
+// long: the figures of a cycle in report order.
 pub fn day_figures(s: &Study, c: &CycleStudy) -> Result<Vec<Block>, ReportError> {
     let mut out = Vec::new();
     let tag = &c.cycle;

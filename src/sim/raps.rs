@@ -123,6 +123,8 @@ impl DesignState {
 /// One step `k` (0-based) of one design: controller, engine, generator, battery, sums; with
 /// `LEDGER`, the energy-ledger sums too.
 #[inline(always)]
+// long: the model's step kept whole so that eval/simd/step.rs and shaders/evaluate.wgsl mirror it
+// line by line.
 pub fn step<const LEDGER: bool, O: Observer>(
     c: &StepConsts,
     d: &DesignModel,

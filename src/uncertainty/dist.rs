@@ -208,6 +208,7 @@ pub fn load(path: &Path, base: &Params) -> Result<Vec<ParamDist>, InputError> {
 }
 
 /// Parses distribution text; `file` names it in errors.
+// long: one check per field of a distribution entry, each naming its TOML line.
 pub fn parse(file: &str, text: &str, base: &Params) -> Result<Vec<ParamDist>, InputError> {
     let raw: File = toml::from_str(text).map_err(|e| toml_error(file, text, &e))?;
     if raw.parameter.is_empty() {

@@ -285,6 +285,8 @@ pub fn grid_optimum(
 }
 
 /// Runs the Monte Carlo, the sensitivities and the break-even values.
+// long: the analysis in order (Monte Carlo, optimum, sensitivities, break-evens) over one evaluator
+// and grid.
 pub fn analyse(
     req: &Request,
     evaluator: &mut dyn Evaluator,

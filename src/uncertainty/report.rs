@@ -285,6 +285,7 @@ fn design_row(s: &DesignStats, role: &str, h: f64) -> Vec<String> {
 }
 
 /// The report's blocks.
+// long: the report's text, block by block in the order it prints.
 pub fn blocks(a: &Analysis, command: &str) -> Result<Vec<Block>, UncertaintyError> {
     let m = a.currency;
     let mut b = vec![

@@ -38,9 +38,8 @@ fn blanked(text: &str) -> String {
             let hashes = c[k..].iter().take_while(|&&h| h == '#').count();
             k += hashes;
             if c.get(k) == Some(&'"') {
-                let close = (k + 1..c.len()).find(|&j| {
-                    c[j] == '"' && (1..=hashes).all(|h| c.get(j + h) == Some(&'#'))
-                });
+                let close = (k + 1..c.len())
+                    .find(|&j| c[j] == '"' && (1..=hashes).all(|h| c.get(j + h) == Some(&'#')));
                 close.map_or(c.len(), |j| j + 1 + hashes)
             } else {
                 i
@@ -54,7 +53,9 @@ fn blanked(text: &str) -> String {
         } else if c[i] == '\'' && rest(2) == Some('\'') {
             i + 3
         } else if c[i] == '\'' && rest(1) == Some('\\') {
-            (i + 2..c.len()).find(|&k| c[k] == '\'').map_or(c.len(), |k| k + 1)
+            (i + 2..c.len())
+                .find(|&k| c[k] == '\'')
+                .map_or(c.len(), |k| k + 1)
         } else {
             i
         };
@@ -74,8 +75,10 @@ fn declared_fn(line: &str) -> Option<&str> {
     let words: Vec<&str> = line.split_whitespace().collect();
     let at = words.iter().position(|w| *w == "fn")?;
     let before_ok = words[..at].iter().all(|w| {
-        matches!(*w, "pub" | "const" | "async" | "unsafe" | "extern" | "default")
-            || w.starts_with("pub(")
+        matches!(
+            *w,
+            "pub" | "const" | "async" | "unsafe" | "extern" | "default"
+        ) || w.starts_with("pub(")
             || w.starts_with('"')
     });
     let name = words.get(at + 1)?;

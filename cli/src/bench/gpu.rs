@@ -131,6 +131,7 @@ fn precisions(g: &GpuEvaluator, options: &EvalOptions) -> Vec<Precision> {
 
 /// Times the GPU paths, adds their rows to `rows` and prints the breakdown, the host path
 /// and (with `--gpu-check`) the comparison; returns the text printed after the main table.
+// long: the GPU timings and their breakdown in the order they print.
 pub fn run(
     mut g: GpuEvaluator,
     case: &Case,

@@ -165,6 +165,7 @@ struct Totals {
     stops: usize,
 }
 
+// long: the check's lines in the order it prints.
 fn check(a: &CheckArgs) -> Result<()> {
     let fleet = Fleet::load(&a.manifest)?;
     let inputs = fleet.input_files();

@@ -9,7 +9,9 @@ use super::raw::{Raw, RawLog};
 use super::report::CleaningReport;
 use super::smooth;
 use super::still;
-use super::{DaySplit, GapRule, Log, LogOptions, MAX_DURATION_S, MAX_LOG_SPAN_S, resample};
+use super::{
+    DaySplit, GapRule, Log, LogOptions, LoggedDay, MAX_DURATION_S, MAX_LOG_SPAN_S, resample,
+};
 use crate::error::InputError;
 
 /// Samples closer than this in time are duplicates, s.
@@ -21,33 +23,9 @@ pub(crate) fn finish(mut raw: RawLog, opts: &LogOptions) -> Result<Log, InputErr
     let rep = &mut raw.report;
     let mut s = std::mem::take(&mut raw.samples);
 
-    // Time order and duplicates.
-    let mut latest = f64::NEG_INFINITY;
-    for r in &s {
-        if r.t_s < latest {
-            rep.out_of_order += 1;
-        }
-        latest = latest.max(r.t_s);
-    }
-    s.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
-    let before = s.len();
-    s.dedup_by(|later, kept| (later.t_s - kept.t_s).abs() < SAME_TIME_S);
-    rep.duplicates = before - s.len();
+    sort_in_time(&mut s, rep);
 
-    if let (Some(first), Some(last)) = (s.first(), s.last())
-        && last.t_s - first.t_s > MAX_LOG_SPAN_S
-    {
-        return Err(InputError::field(
-            &file,
-            last.line,
-            &raw.time_field,
-            format!(
-                "expected a log spanning at most 366 days, found {:.0} days from line {}: wrong time unit?",
-                (last.t_s - first.t_s) / 86_400.0,
-                first.line
-            ),
-        ));
-    }
+    check_span(&file, &s, &raw.time_field)?;
 
     if raw.has_speed {
         despike(&mut s, opts, rep);
@@ -55,27 +33,7 @@ pub(crate) fn finish(mut raw: RawLog, opts: &LogOptions) -> Result<Log, InputErr
         reject_jumps(&mut s, opts, rep);
     }
 
-    let unusable = rep.rows_unusable();
-    if rep.rows_read > 0 && unusable as f64 > opts.max_dropped_share * rep.rows_read as f64 {
-        return Err(InputError::file(
-            &file,
-            format!(
-                "{unusable} of {} rows are unusable ({} malformed, {} missing time/speed/position, {} without GPS fix, {} GPS jumps): expected at most {:.0} % (log.max_dropped_share)",
-                rep.rows_read,
-                rep.rows_malformed,
-                rep.rows_missing_value,
-                rep.rows_no_fix,
-                rep.gps_jumps,
-                opts.max_dropped_share * 100.0
-            ),
-        ));
-    }
-    if s.len() < 2 {
-        return Err(InputError::file(
-            &file,
-            format!("expected at least 2 usable rows, found {}", s.len()),
-        ));
-    }
+    check_usable(&file, s.len(), opts, rep)?;
 
     // The logger's own sampling interval (median); gaps are intervals well beyond it.
     let times: Vec<f64> = s.iter().map(|r| r.t_s).collect();
@@ -101,35 +59,12 @@ pub(crate) fn finish(mut raw: RawLog, opts: &LogOptions) -> Result<Log, InputErr
         (still, d)
     };
 
-    // Cut into days.
-    let day_key = |r: &Raw| ((r.t_s + r.offset_s - opts.day_start_h * 3600.0) / 86_400.0).floor();
     let day_split = if raw.undated {
         DaySplit::Whole
     } else {
         opts.day_split
     };
-    let mut pieces: Vec<(usize, usize)> = Vec::new();
-    let mut start = 0;
-    for i in 1..s.len() {
-        let dt = s[i].t_s - s[i - 1].t_s;
-        let long = dt > opts.gap_s;
-        let split_gap = long && opts.gap_rule == GapRule::Split && spans[i - 1] == Span::Parked;
-        let split = split_gap
-            || match day_split {
-                DaySplit::Calendar => day_key(&s[i]) != day_key(&s[i - 1]),
-                DaySplit::Gap => dt >= opts.day_gap_h * 3600.0,
-                DaySplit::Whole => false,
-            };
-        if split {
-            rep.gaps_split += split_gap as usize;
-            pieces.push((start, i));
-            start = i;
-        } else if dt > gap_min_s && !long {
-            rep.gaps_interpolated += 1;
-            rep.gap_interpolated_s += dt - 1.0;
-        }
-    }
-    pieces.push((start, s.len()));
+    let pieces = cut_days(&s, &spans, day_split, gap_min_s, opts, rep);
 
     let stem = super::stem_of(&file);
     let mut days = Vec::new();
@@ -174,23 +109,7 @@ pub(crate) fn finish(mut raw: RawLog, opts: &LogOptions) -> Result<Log, InputErr
     for d in &days {
         sanity(d, rep);
     }
-    if raw.undated {
-        for d in &mut days {
-            d.date = "undated".into();
-            d.start_local = format!("{:.0} s after the log's start", d.start_unix_s);
-        }
-    }
-    // Names: `<stem>_<date>`, later pieces of a date `_2`, `_3`, …
-    let mut seen: std::collections::BTreeMap<String, usize> = Default::default();
-    for d in &mut days {
-        let n = seen.entry(d.date.clone()).or_insert(0);
-        *n += 1;
-        d.cycle.name = if *n == 1 {
-            format!("{stem}_{}", d.date)
-        } else {
-            format!("{stem}_{}_{n}", d.date)
-        };
-    }
+    name_days(&mut days, &stem, raw.undated);
     rep.days = days.len();
     if days.is_empty() {
         return Err(InputError::file(
@@ -206,6 +125,132 @@ pub(crate) fn finish(mut raw: RawLog, opts: &LogOptions) -> Result<Log, InputErr
         days,
         report: raw.report,
     })
+}
+
+/// Refuses a log spanning more than [`MAX_LOG_SPAN_S`] (a wrong time unit, most likely).
+fn check_span(file: &str, s: &[Raw], time_field: &str) -> Result<(), InputError> {
+    if let (Some(first), Some(last)) = (s.first(), s.last())
+        && last.t_s - first.t_s > MAX_LOG_SPAN_S
+    {
+        return Err(InputError::field(
+            file,
+            last.line,
+            time_field,
+            format!(
+                "expected a log spanning at most 366 days, found {:.0} days from line {}: wrong time unit?",
+                (last.t_s - first.t_s) / 86_400.0,
+                first.line
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a log with more than [`LogOptions::max_dropped_share`] of its rows unusable, or
+/// fewer than 2 `usable` samples.
+fn check_usable(
+    file: &str,
+    usable: usize,
+    opts: &LogOptions,
+    rep: &CleaningReport,
+) -> Result<(), InputError> {
+    let unusable = rep.rows_unusable();
+    if rep.rows_read > 0 && unusable as f64 > opts.max_dropped_share * rep.rows_read as f64 {
+        return Err(InputError::file(
+            file,
+            format!(
+                "{unusable} of {} rows are unusable ({} malformed, {} missing time/speed/position, {} without GPS fix, {} GPS jumps): expected at most {:.0} % (log.max_dropped_share)",
+                rep.rows_read,
+                rep.rows_malformed,
+                rep.rows_missing_value,
+                rep.rows_no_fix,
+                rep.gps_jumps,
+                opts.max_dropped_share * 100.0
+            ),
+        ));
+    }
+    if usable < 2 {
+        return Err(InputError::file(
+            file,
+            format!("expected at least 2 usable rows, found {usable}"),
+        ));
+    }
+    Ok(())
+}
+
+/// Sorts the samples by time (counting those earlier than a sample before them) and drops
+/// those at the same time as an earlier one, the first kept.
+fn sort_in_time(s: &mut Vec<Raw>, rep: &mut CleaningReport) {
+    let mut latest = f64::NEG_INFINITY;
+    for r in s.iter() {
+        if r.t_s < latest {
+            rep.out_of_order += 1;
+        }
+        latest = latest.max(r.t_s);
+    }
+    s.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    let before = s.len();
+    s.dedup_by(|later, kept| (later.t_s - kept.t_s).abs() < SAME_TIME_S);
+    rep.duplicates = before - s.len();
+}
+
+/// Cuts the samples into days by `day_split` and the gap rule (a parked gap with
+/// [`GapRule::Split`]); counts the gaps filled by interpolation. Returns `[start, end)`
+/// sample ranges.
+fn cut_days(
+    s: &[Raw],
+    spans: &[Span],
+    day_split: DaySplit,
+    gap_min_s: f64,
+    opts: &LogOptions,
+    rep: &mut CleaningReport,
+) -> Vec<(usize, usize)> {
+    let day_key = |r: &Raw| ((r.t_s + r.offset_s - opts.day_start_h * 3600.0) / 86_400.0).floor();
+    let mut pieces: Vec<(usize, usize)> = Vec::new();
+    let mut start = 0;
+    for i in 1..s.len() {
+        let dt = s[i].t_s - s[i - 1].t_s;
+        let long = dt > opts.gap_s;
+        let split_gap = long && opts.gap_rule == GapRule::Split && spans[i - 1] == Span::Parked;
+        let split = split_gap
+            || match day_split {
+                DaySplit::Calendar => day_key(&s[i]) != day_key(&s[i - 1]),
+                DaySplit::Gap => dt >= opts.day_gap_h * 3600.0,
+                DaySplit::Whole => false,
+            };
+        if split {
+            rep.gaps_split += split_gap as usize;
+            pieces.push((start, i));
+            start = i;
+        } else if dt > gap_min_s && !long {
+            rep.gaps_interpolated += 1;
+            rep.gap_interpolated_s += dt - 1.0;
+        }
+    }
+    pieces.push((start, s.len()));
+    pieces
+}
+
+/// Names the days `<stem>_<date>`, later pieces of a date `_2`, `_3`, …; an undated log's
+/// days are dated `undated`.
+fn name_days(days: &mut [LoggedDay], stem: &str, undated: bool) {
+    if undated {
+        for d in days.iter_mut() {
+            d.date = "undated".into();
+            d.start_local = format!("{:.0} s after the log's start", d.start_unix_s);
+        }
+    }
+    // Names: `<stem>_<date>`, later pieces of a date `_2`, `_3`, …
+    let mut seen: std::collections::BTreeMap<String, usize> = Default::default();
+    for d in days.iter_mut() {
+        let n = seen.entry(d.date.clone()).or_insert(0);
+        *n += 1;
+        d.cycle.name = if *n == 1 {
+            format!("{stem}_{}", d.date)
+        } else {
+            format!("{stem}_{}_{n}", d.date)
+        };
+    }
 }
 
 /// Replaces samples above the vehicle speed limit and isolated spikes by their neighbours'

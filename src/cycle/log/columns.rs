@@ -49,6 +49,8 @@ fn state(raw: &str) -> Result<Option<f64>, String> {
 }
 
 /// Reads every row of a CSV log into raw samples.
+// long: one row loop reading time, speed, position, elevation and channels with the row's line for
+// errors.
 pub(crate) fn read_csv(file: &str, text: &str, opts: &LogOptions) -> Result<RawLog, InputError> {
     if text.trim().is_empty() {
         return Err(InputError::file(

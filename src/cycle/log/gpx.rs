@@ -20,6 +20,8 @@ use crate::error::InputError;
 pub const MAX_GPX_BYTES: usize = 512 * 1024 * 1024;
 
 /// Parses GPX text into days. `file` names it in errors and the report.
+// long: the GPX reader in document order; points, segments and the speed rule share the per-point
+// state.
 pub fn parse(file: &str, text: &str, opts: &LogOptions) -> Result<Log, InputError> {
     opts.validate()?;
     if text.trim().is_empty() {

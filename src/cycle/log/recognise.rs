@@ -139,6 +139,8 @@ pub fn looks_like_log(headers: &[&str]) -> bool {
 
 /// Reads the header line (see the module docs). `columns` and `units` are `log.columns` and
 /// `log.units`.
+// long: the recognition rules in precedence order (mapping, claims, ties, unused columns) over one
+// set of claims.
 pub(crate) fn recognise(
     file: &str,
     headers: &[String],

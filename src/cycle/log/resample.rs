@@ -360,7 +360,10 @@ fn channels(
                 }
             }
         }
-        channels.push(MeasuredChannel { channel: ch, values });
+        channels.push(MeasuredChannel {
+            channel: ch,
+            values,
+        });
     }
     channels
 }

@@ -153,6 +153,7 @@ fn volume_scale(unit: &str) -> Option<f64> {
 }
 
 /// What header `h` claims to be, if anything.
+// long: the header vocabulary as one ordered table of rules; the order is the precedence.
 pub(crate) fn classify(h: &Header, profile: Profile) -> Option<Claim> {
     let stem = h.stem.as_str();
     let unit = h.unit.as_deref();

@@ -144,6 +144,8 @@ impl Context {
     /// to names containing that text, compared without case) and builds the device and the float32
     /// pipeline. With `software_ok` false, software rasterisers (device type CPU, e.g. Mesa
     /// lavapipe) are passed over: they are slower than the CPU backend.
+    // long: wgpu's setup in its order: instance, adapter choice, device, shader, pipelines,
+    // buffers.
     pub fn new(software_ok: bool, adapter: Option<&str>) -> Result<Context, EvalError> {
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());

@@ -28,6 +28,7 @@ struct Bundle {
     tables: Option<Vec<usize>>,
 }
 
+// long: the wave plan: classes, tables, bundles and their evaluation share the per-wave state.
 pub fn run(
     pool: &rayon::ThreadPool,
     path: CpuPath,

@@ -255,6 +255,7 @@ pub struct FleetStudy {
 }
 
 /// Runs the analyses on `fleet` (surveyed as `survey`) with evaluations from `source`.
+// long: one call per analysis, in report order, over the shared survey and evaluations.
 pub fn run(
     fleet: &Fleet,
     survey: &Survey,

@@ -294,6 +294,8 @@ fn edge(x0: f64, y0: f64, x1: f64, y1: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+// long: the layout passes (entries, band offsets, bands, nodes, labels) share one node and band
+// geometry, and labels keep off the bands drawn before them.
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     p: &SankeyPanel,

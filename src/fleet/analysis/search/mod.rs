@@ -319,6 +319,8 @@ impl Run<'_, '_> {
 }
 
 /// Runs the certified search (see the module documentation).
+// long: the certified search's numbered steps (module docs) in order, over shared bounds and the
+// best so far.
 pub fn certified(
     fleet: &Fleet,
     survey: &Survey,
