@@ -500,6 +500,34 @@ mod tests {
     }
 
     #[test]
+    fn the_time_s_format_keeps_its_documented_ranges() {
+        // Wider than the telematics cleaner's: engine speed to 20000 rpm, generator ±5000 A.
+        let log = Log::parse(
+            "t",
+            "t.csv",
+            "time_s,speed_mps,engine_rpm,generator_a\n0,0,15000,-200\n1,0,800,10\n",
+        )
+        .unwrap();
+        assert_eq!(log.channels[&Channel::EngineRpm][0], 15000.0);
+        assert!(Channel::EngineRpm.range().1 < 15000.0);
+        assert!(Channel::GeneratorA.range().0 > -200.0);
+        let e = Log::parse(
+            "t",
+            "t.csv",
+            "time_s,speed_mps,engine_rpm\n0,0,800\n1,0,20001\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.starts_with("t.csv:3: field `engine_rpm`") && e.contains("[0, 20000] rpm"),
+            "{e}"
+        );
+        // A channel outside the compared six is not read: an ignition column is ignored.
+        let log = Log::parse("t", "t.csv", "time_s,speed_mps,ignition\n0,0,1\n1,0,1\n").unwrap();
+        assert!(log.channels.is_empty());
+    }
+
+    #[test]
     fn off_grid_logs_are_resampled() {
         let log = Log::parse("t", "t.csv", "time_s,speed_mps\n0,0\n2,2\n4,0\n").unwrap();
         assert_eq!(log.speed_mps, vec![0.0, 1.0, 2.0, 1.0, 0.0]);

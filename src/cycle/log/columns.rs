@@ -49,8 +49,6 @@ fn state(raw: &str) -> Result<Option<f64>, String> {
 }
 
 /// Reads every row of a CSV log into raw samples.
-// long: one row loop reading time, speed, position, elevation and channels with the row's line for
-// errors.
 pub(crate) fn read_csv(file: &str, text: &str, opts: &LogOptions) -> Result<RawLog, InputError> {
     if text.trim().is_empty() {
         return Err(InputError::file(
@@ -80,29 +78,7 @@ pub(crate) fn read_csv(file: &str, text: &str, opts: &LogOptions) -> Result<RawL
         ));
     }
     let cols = recognise(file, &names, opts.profile, &opts.columns, &opts.units)?;
-    let mut report = CleaningReport::new(file, "csv");
-    report.time_column = cols.time.1.clone();
-    report.speed_source = match (&cols.speed, cols.position) {
-        (Some(s), Some(_)) => format!("column `{}` (measured; lat/lon judge gaps)", s.1),
-        (Some(s), None) => format!("column `{}`", s.1),
-        (None, _) => "lat/lon (haversine)".to_string(),
-    };
-    report.ignored_columns = cols.ignored.clone();
-    report.notices = cols.notices.clone();
-    let mut present = [false; CHANNEL_COUNT];
-    for c in &cols.channels {
-        present[c.2.index()] = true;
-    }
-    let mut out = RawLog {
-        file: file.to_string(),
-        samples: Vec::new(),
-        has_speed: cols.speed.is_some(),
-        has_elevation: cols.elevation.is_some(),
-        channels_present: present,
-        time_field: cols.time.1.clone(),
-        report,
-        undated: false,
-    };
+    let mut out = empty_log(file, &cols);
     let mut epoch_scale: Option<f64> = match cols.time.2 {
         TimeKind::Epoch(s) => Some(s),
         TimeKind::Elapsed(s) => Some(s),
@@ -140,49 +116,16 @@ pub(crate) fn read_csv(file: &str, text: &str, opts: &LogOptions) -> Result<RawL
         let mut speed = f64::NAN;
         let mut missing = stamp.is_none();
         if let Some((sc, sname, scale)) = &cols.speed {
-            match number(field(*sc)).map_err(|m| err(sname, m))? {
+            match read_speed(field(*sc), *scale, &|m| err(sname, m), &mut out.report)? {
                 None => missing = true,
-                Some(v) => {
-                    let mps = v * scale;
-                    if mps > MAX_SPEED_MPS {
-                        return Err(err(
-                            sname,
-                            format!(
-                                "expected a speed ≤ {MAX_SPEED_MPS} m/s (360 km/h), found {v} (= {mps:.1} m/s): wrong unit?"
-                            ),
-                        ));
-                    }
-                    if mps < NEGATIVE_SPEED_NOISE_MPS {
-                        return Err(err(sname, format!("expected a speed ≥ 0, found {v}")));
-                    }
-                    if mps < 0.0 {
-                        out.report.negative_speed_clamped += 1;
-                    }
-                    speed = mps.max(0.0);
-                }
+                Some(v) => speed = v,
             }
         }
         // Position.
         let (mut lat, mut lon) = (f64::NAN, f64::NAN);
         if let Some((la, lo)) = cols.position {
-            let a = number(field(la)).map_err(|m| err(&headers[la], m))?;
-            let b = number(field(lo)).map_err(|m| err(&headers[lo], m))?;
-            if let Some(a) = a
-                && a.abs() > 90.0
-            {
-                return Err(err(
-                    &headers[la],
-                    format!("expected a latitude in [-90, 90]°, found {a}"),
-                ));
-            }
-            if let Some(b) = b
-                && b.abs() > 180.0
-            {
-                return Err(err(
-                    &headers[lo],
-                    format!("expected a longitude in [-180, 180]°, found {b}"),
-                ));
-            }
+            let a = read_degrees(field(la), 90.0, "latitude", &|m| err(&headers[la], m))?;
+            let b = read_degrees(field(lo), 180.0, "longitude", &|m| err(&headers[lo], m))?;
             match (a, b) {
                 (Some(a), Some(b)) if a == 0.0 && b == 0.0 => {
                     if !out.has_speed {
@@ -217,6 +160,80 @@ pub(crate) fn read_csv(file: &str, text: &str, opts: &LogOptions) -> Result<RawL
         });
     }
     Ok(out)
+}
+
+/// The raw log of `file` before its rows: what its columns hold, and the report's account
+/// of them.
+fn empty_log(file: &str, cols: &Columns) -> RawLog {
+    let mut report = CleaningReport::new(file, "csv");
+    report.time_column = cols.time.1.clone();
+    report.speed_source = match (&cols.speed, cols.position) {
+        (Some(s), Some(_)) => format!("column `{}` (measured; lat/lon judge gaps)", s.1),
+        (Some(s), None) => format!("column `{}`", s.1),
+        (None, _) => "lat/lon (haversine)".to_string(),
+    };
+    report.ignored_columns = cols.ignored.clone();
+    report.notices = cols.notices.clone();
+    let mut present = [false; CHANNEL_COUNT];
+    for c in &cols.channels {
+        present[c.2.index()] = true;
+    }
+    RawLog {
+        file: file.to_string(),
+        samples: Vec::new(),
+        has_speed: cols.speed.is_some(),
+        has_elevation: cols.elevation.is_some(),
+        channels_present: present,
+        time_field: cols.time.1.clone(),
+        report,
+        undated: false,
+    }
+}
+
+/// A row's speed from its field `raw` (`scale` m/s per unit), m/s, or `None` when missing:
+/// at most [`MAX_SPEED_MPS`]; small negative values are noise, clamped to 0 (counted).
+/// `err` says what is wrong with the speed field.
+fn read_speed(
+    raw: &str,
+    scale: f64,
+    err: &dyn Fn(String) -> InputError,
+    rep: &mut CleaningReport,
+) -> Result<Option<f64>, InputError> {
+    let Some(v) = number(raw).map_err(err)? else {
+        return Ok(None);
+    };
+    let mps = v * scale;
+    if mps > MAX_SPEED_MPS {
+        return Err(err(format!(
+            "expected a speed ≤ {MAX_SPEED_MPS} m/s (360 km/h), found {v} (= {mps:.1} m/s): wrong unit?"
+        )));
+    }
+    if mps < NEGATIVE_SPEED_NOISE_MPS {
+        return Err(err(format!("expected a speed ≥ 0, found {v}")));
+    }
+    if mps < 0.0 {
+        rep.negative_speed_clamped += 1;
+    }
+    Ok(Some(mps.max(0.0)))
+}
+
+/// A latitude or longitude (`what`) from its field `raw`, within ±`limit`°, or `None` when
+/// missing; `err` says what is wrong with the field.
+fn read_degrees(
+    raw: &str,
+    limit: f64,
+    what: &str,
+    err: &dyn Fn(String) -> InputError,
+) -> Result<Option<f64>, InputError> {
+    let v = number(raw).map_err(err)?;
+    if let Some(v) = v
+        && v.abs() > limit
+    {
+        return Err(err(format!(
+            "expected a {what} in [-{limit}, {limit}]°, found {v}"
+        )));
+    }
+    Ok(v)
 }
 
 /// A row's time stamp from its time field `raw_t`, or `None` when empty: a number is epoch
