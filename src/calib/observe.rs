@@ -59,7 +59,8 @@
 //! the command's `--service`. A trace observation on a log with an `soc` column starts the
 //! model at the log's first SOC. Main types: [`ObservationSet`], [`Observation`], [`Quantity`].
 
-use super::log::{Channel, Log};
+use super::log::Log;
+use crate::cycle::log::Channel;
 use crate::cycle::{self, DriveCycle, LogOptions, ServiceLoad};
 use crate::design::Design;
 use crate::error::{InputError, read_text, toml_error};
@@ -219,6 +220,7 @@ fn positive(
 }
 
 /// Expands an entry of a kind into plain measurements (an entry without `kind` is one).
+// long: one arm per observation kind, each a few lines; the kinds read best side by side.
 fn expand(r: Raw, err: &dyn Fn(&str, String) -> InputError) -> Result<Vec<Measure>, InputError> {
     let Some(kind) = r.kind.clone() else {
         return Ok(vec![Measure {
@@ -511,6 +513,8 @@ impl ObservationSet {
     }
 
     /// [`Self::parse`] with the options telematics logs are read with.
+    // long: one pass over the observation entries whose checks share the entry's resolved inputs
+    // and name its TOML line.
     pub fn parse_with(
         file: &str,
         text: &str,
@@ -661,10 +665,7 @@ impl ObservationSet {
                     }
                     soc_initial = l.initial_soc();
                     l.on_steps(ch).ok_or_else(|| {
-                        err(
-                            "quantity",
-                            format!("the log has no `{}` column", ch.column()),
-                        )
+                        err("quantity", format!("the log has no `{}` column", ch.name()))
                     })?
                 } else {
                     // A RAPS van on a measured log starts where the log does, whatever it measures.
