@@ -52,6 +52,22 @@ impl Objective {
         }
     }
 
+    /// Whether it is J (the default; reports and files that name the objective only when it
+    /// is not J skip it by this).
+    pub fn is_j(&self) -> bool {
+        *self == Objective::J
+    }
+
+    /// The cost of `costs` under this objective without the infeasibility penalty: J's
+    /// (`Costs::cost`), or −NPV. The fleet ranks designs by its mean over a vehicle's days,
+    /// feasible first.
+    pub fn plain_cost(self, costs: &crate::econ::Costs) -> f64 {
+        match self {
+            Objective::J => costs.cost(),
+            Objective::Npv => -costs.npv,
+        }
+    }
+
     /// What it is, for reports: `J (undiscounted cost over the horizon, minimised)`.
     pub fn describe(self) -> &'static str {
         match self {

@@ -9,7 +9,7 @@ use raps::fleet::analysis::{self, AnalysisConfig, Evaluate, FleetStudy};
 use raps::fleet::designs::{DesignSet, FleetDesigns};
 use raps::fleet::engine::Outcome;
 use raps::fleet::{Fleet, cases, survey};
-use raps::optim::{Score, Space};
+use raps::optim::{Objective, Score, Space};
 use raps::sim;
 use raps::sweep::GridRequest;
 use std::path::{Path, PathBuf};
@@ -145,7 +145,10 @@ fn per_vehicle_optima_match_design_by_design_evaluation() {
         let best = all
             .iter()
             .flatten()
-            .min_by(|a, b| a.1.score(days, 1.0).rank(&b.1.score(days, 1.0)))
+            .min_by(|a, b| {
+                a.1.score(days, 1.0, Objective::J)
+                    .rank(&b.1.score(days, 1.0, Objective::J))
+            })
             .unwrap();
         let got = r.best.as_ref().expect("a feasible design");
         assert_eq!(got.design, best.0, "{}", r.id);
@@ -164,7 +167,7 @@ fn per_vehicle_optima_match_design_by_design_evaluation() {
         for j in 0..designs.count(v) as usize {
             let pick = all
                 .iter()
-                .map(|row| row[j].1.score(days, 1.0))
+                .map(|row| row[j].1.score(days, 1.0, Objective::J))
                 .reduce(|a: Score, b| if b.better_than(&a) { b } else { a })
                 .unwrap();
             if pick.feasible && conv - pick.cost > 0.0 {

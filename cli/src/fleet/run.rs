@@ -131,6 +131,12 @@ pub struct RunArgs {
     /// states why the result is exact) or `exhaustive` (every design on every day).
     #[arg(long, value_enum, default_value_t = SearchArg::Certified)]
     pub search: SearchArg,
+    /// What the designs are ranked by: `j`, the thesis' undiscounted cost over the horizon
+    /// (minimised), or `npv`, the net present value at economics.discount_rate (maximised:
+    /// the analyses minimise −NPV). It picks each vehicle's optimum, the standard pack, the
+    /// frontiers and the budget plan (the plan then maximises the fleet's NPV).
+    #[arg(long, default_value = "j", value_name = "j|npv", value_parser = crate::study::parse_objective)]
+    pub objective: raps::optim::Objective,
     #[command(flatten)]
     pub grid: GridArgs,
     #[command(flatten)]
@@ -157,6 +163,7 @@ impl RunArgs {
                 SearchArg::Certified => Search::Certified,
                 SearchArg::Exhaustive => Search::Exhaustive,
             },
+            objective: self.objective,
         }
     }
 }

@@ -6,12 +6,13 @@
 //! second pass (the standard pack alone).
 
 use super::standard::{StandardSums, StandardVehicle};
-use super::vehicle::{DesignSummary, Sums, VehicleResult, frontier, summarise};
+use super::vehicle::{DesignSummary, Sums, VehicleResult, frontier, reference, summarise};
 use crate::design::Design;
 use crate::fleet::designs::DesignSet;
 use crate::fleet::engine::{Consumer, Outcome, Position};
 use crate::fleet::survey::Survey;
 use crate::fleet::{Fleet, FleetError};
+use crate::optim::Objective;
 use std::collections::BTreeMap;
 
 /// Pass one: every design of every vehicle.
@@ -23,6 +24,8 @@ pub struct Accumulator<'a> {
     pub share: f64,
     /// Options per vehicle kept for the knapsack.
     pub options: usize,
+    /// What designs are ranked by.
+    pub objective: Objective,
     open: BTreeMap<usize, Vec<Sums>>,
     pub vehicles: Vec<Option<VehicleResult>>,
     pub standard: StandardSums,
@@ -37,6 +40,7 @@ impl<'a> Accumulator<'a> {
         bank_names: &'a [String],
         share: f64,
         options: usize,
+        objective: Objective,
         grid_designs: u64,
     ) -> Self {
         Accumulator {
@@ -46,6 +50,7 @@ impl<'a> Accumulator<'a> {
             bank_names,
             share,
             options,
+            objective,
             open: BTreeMap::new(),
             vehicles: vec![None; fleet.vehicles.len()],
             standard: StandardSums::new(grid_designs),
@@ -60,9 +65,11 @@ impl<'a> Accumulator<'a> {
     }
 }
 
-/// The summary of local design `j` of vehicle `v` with option `g` from `sums`.
+/// The summary of local design `j` of vehicle `v` with option `g` from `sums`, ranked by
+/// `objective`.
 #[allow(clippy::too_many_arguments)]
 pub fn summary(
+    objective: Objective,
     fleet: &Fleet,
     designs: &dyn DesignSet,
     survey: &Survey,
@@ -77,6 +84,7 @@ pub fn summary(
     let mut d: Design = designs.designs(v, j..j + 1)[0];
     d.generator = fv.generator_ids[g];
     summarise(
+        objective,
         sums,
         &survey.vehicles[v],
         &fleet.economics.for_fuel(fv.fuel),
@@ -130,6 +138,7 @@ impl Consumer for Accumulator<'_> {
             bank_names: self.bank_names,
             share: self.share,
             options: self.options,
+            objective: self.objective,
         };
         let packs = if complete { 0..count } else { 0..0 };
         let r = ctx.vehicle(
@@ -153,12 +162,15 @@ pub struct Finalise<'a> {
     pub share: f64,
     /// Options per vehicle kept for the knapsack.
     pub options: usize,
+    /// What designs are ranked by.
+    pub objective: Objective,
 }
 
 impl Finalise<'_> {
     /// Vehicle `v`'s result from the sums of the local designs `packs` (rising), each with
-    /// every generator option (`sums(g, j)`): its optimum, its capex–saving options, and its
-    /// contribution to each pack's fleet saving in `standard`.
+    /// every generator option (`sums(g, j)`): its optimum, its capex–value options, and its
+    /// contribution to each pack's fleet value in `standard` (the saving under J, the NPV
+    /// under NPV: [`super::vehicle::reference`]).
     pub fn vehicle<'s>(
         &self,
         v: usize,
@@ -170,7 +182,8 @@ impl Finalise<'_> {
         let count = self.designs.count(v);
         let options = self.fleet.vehicles[v].generators.len();
         let w = self.fleet.vehicles[v].weight;
-        let conv = self.survey.vehicles[v].conventional_cost_money();
+        let o = self.objective;
+        let conv = reference(o, self.survey.vehicles[v].conventional_cost_money());
         let mut r = bare_result(self.fleet, self.survey, v, count);
         let mut best: Option<(usize, u64, crate::optim::Score)> = None;
         let mut candidates = Vec::new();
@@ -178,7 +191,7 @@ impl Finalise<'_> {
             // The pack's best generator option, for the standard design.
             let mut pack: Option<(usize, crate::optim::Score)> = None;
             for g in 0..options {
-                let sc = sums(g, j).score(days, self.share);
+                let sc = sums(g, j).score(days, self.share, o);
                 if pack.is_none_or(|(_, b)| sc.better_than(&b)) {
                     pack = Some((g, sc));
                 }
@@ -195,6 +208,7 @@ impl Finalise<'_> {
         }
         let summary = |g: usize, j: u64| {
             summary(
+                o,
                 self.fleet,
                 self.designs,
                 self.survey,
@@ -211,12 +225,12 @@ impl Finalise<'_> {
         {
             r.best = Some(summary(g, j));
         }
-        // The frontier needs capex and saving only: summarise the candidates cheaply first.
+        // The frontier needs capex and value only: summarise the candidates cheaply first.
         let mut front: Vec<(f64, f64, usize, u64)> = candidates
             .iter()
             .map(|&(g, j)| {
                 let s = sums(g, j);
-                (s.initial_money, conv - s.mean_cost(), g, j)
+                (s.initial_money, conv - s.cost(o), g, j)
             })
             .collect();
         front.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.total_cmp(&a.1)));
@@ -243,6 +257,7 @@ pub struct StandardPass<'a> {
     pub survey: &'a Survey,
     pub bank_names: &'a [String],
     pub share: f64,
+    pub objective: Objective,
     open: BTreeMap<usize, Vec<Sums>>,
     pub vehicles: Vec<StandardVehicle>,
 }
@@ -254,6 +269,7 @@ impl<'a> StandardPass<'a> {
         survey: &'a Survey,
         bank_names: &'a [String],
         share: f64,
+        objective: Objective,
     ) -> Self {
         StandardPass {
             fleet,
@@ -261,6 +277,7 @@ impl<'a> StandardPass<'a> {
             survey,
             bank_names,
             share,
+            objective,
             open: BTreeMap::new(),
             vehicles: Vec::new(),
         }
@@ -288,13 +305,14 @@ impl Consumer for StandardPass<'_> {
                 let g = (0..sums.len())
                     .reduce(|a, b| {
                         let (sa, sb) = (
-                            sums[a].score(days, self.share),
-                            sums[b].score(days, self.share),
+                            sums[a].score(days, self.share, self.objective),
+                            sums[b].score(days, self.share, self.objective),
                         );
                         if sb.better_than(&sa) { b } else { a }
                     })
                     .unwrap_or(0);
                 let d = summary(
+                    self.objective,
                     self.fleet,
                     self.designs,
                     self.survey,
@@ -307,7 +325,7 @@ impl Consumer for StandardPass<'_> {
                 );
                 StandardVehicle {
                     available: true,
-                    equipped: d.feasible && d.saving_money > 0.0,
+                    equipped: d.feasible && d.value_money() > 0.0,
                     design: Some(d),
                 }
             }

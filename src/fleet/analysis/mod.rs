@@ -2,8 +2,10 @@
 //!
 //! 1. **Per-vehicle optimum** ([`vehicle`]): every design of the fleet grid within the
 //!    vehicle's bounds, with every generator option it offers, on every one of its days; the
-//!    design with the lowest mean J that is feasible on the stated share of days. Optionally
-//!    refined by GA and SA ([`refine`]).
+//!    design with the lowest mean cost of the chosen objective ([`AnalysisConfig::objective`]:
+//!    J, or −NPV) that is feasible on the stated share of days. Optionally refined by GA and
+//!    SA ([`refine`]). The standard pack, the frontiers and the budget plan maximise the
+//!    objective's value (the saving, or the NPV; [`vehicle::reference`]).
 //! 2. **Fleet-standard design** ([`standard`]): the pack that saves the fleet the most when
 //!    fitted wherever it pays, and what standardising costs against the per-vehicle optima.
 //! 3. **Fleet totals** ([`totals`]): fuel, CO₂, capex, savings and paybacks for the
@@ -30,6 +32,7 @@ use super::survey::Survey;
 use super::{Fleet, FleetError};
 use crate::error::InputError;
 use crate::eval::Evaluator;
+use crate::optim::Objective;
 use crate::progress::Progress;
 use crate::sweep::GridRequest;
 use search::{Certificate, Search};
@@ -56,6 +59,9 @@ pub struct AnalysisConfig {
     pub engine: EngineConfig,
     /// How the grid is searched (certified: bounds and refinement; exhaustive: every design).
     pub search: Search,
+    /// What designs are ranked by (`--objective`): J (the default, not written) or the NPV.
+    #[serde(skip_serializing_if = "Objective::is_j")]
+    pub objective: Objective,
 }
 
 impl Default for AnalysisConfig {
@@ -69,6 +75,7 @@ impl Default for AnalysisConfig {
             budget_money: None,
             engine: EngineConfig::default(),
             search: Search::default(),
+            objective: Objective::J,
         }
     }
 }
@@ -198,22 +205,34 @@ pub struct Landscape {
     pub banks: u32,
     pub soc_low: Vec<f64>,
     pub soc_high: Vec<f64>,
-    /// `cells[j][i]` at (`soc_low[i]`, `soc_high[j]`): fleet J, $ (None: not a design;
-    /// `Some(None)`: feasible on no vehicle).
+    /// `cells[j][i]` at (`soc_low[i]`, `soc_high[j]`): the fleet's cost under the objective
+    /// with RAPS where it pays, money: fleet J, or −(fleet NPV) under NPV (None: not a
+    /// design; `Some(None)`: feasible on no vehicle).
     pub cells: Vec<Vec<Option<Option<f64>>>>,
 }
 
-/// The fleet's best saving over the thresholds at each (bank, count).
+/// The fleet's best value (saving, or NPV) over the thresholds at each (bank, count).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CountSaving {
     pub bank: String,
     pub banks: u32,
-    /// The best fleet saving found, in the economics' currency (exact unless
+    /// Under J: the best fleet saving found, in the economics' currency (exact unless
     /// `ceiling_money` is given).
-    pub saving_money: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub saving_money: Option<f64>,
+    /// Under NPV: the best fleet NPV found (Σ over the vehicles where it is positive).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub npv_money: Option<f64>,
     /// Where the certified search did not need this (bank, count) exactly: a ceiling on its
-    /// best fleet saving (the true value lies in [`saving_money`, `ceiling_money`]).
+    /// best fleet value (the true value lies between the figure above and `ceiling_money`).
     pub ceiling_money: Option<f64>,
+}
+
+impl CountSaving {
+    /// The best fleet value found: the saving under J, the NPV under NPV.
+    pub fn value_money(&self) -> f64 {
+        self.saving_money.or(self.npv_money).unwrap_or(0.0)
+    }
 }
 
 /// Everything the fleet analyses found.
@@ -243,6 +262,12 @@ pub struct FleetStudy {
     /// Fuel price of each fuel the fleet burns, money/L.
     pub fuel_prices: Vec<(String, f64)>,
     pub electricity_money_per_kwh: f64,
+    /// Under `--objective npv` (absent under J): the real discount rate and fuel-price
+    /// escalation per year the NPV is at.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub discount_rate: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fuel_escalation: Option<f64>,
     /// The economics' optional capital lines every equipped vehicle pays (installation,
     /// reefer conversion, start-stop hardware, charger; those not 0), money each.
     pub capital_lines_money: Vec<(String, f64)>,
@@ -274,6 +299,7 @@ pub fn run(
         bank_names: &bank_names,
         share: cfg.feasible_share,
         options: cfg.options,
+        objective: cfg.objective,
     };
     let designs_total: u64 = (0..fleet.vehicles.len()).map(|v| designs.count(v)).sum();
     let (mut vehicles, sums, mut stats, certificate, ceilings) = if cfg.search == Search::Certified
@@ -310,6 +336,7 @@ pub fn run(
             &bank_names,
             cfg.feasible_share,
             cfg.options,
+            cfg.objective,
             designs.grid.total,
         );
         let stats = source.pass(fleet, &designs, &layout, &mut acc, progress)?;
@@ -339,15 +366,21 @@ pub fn run(
             };
             let l2 = Layout::new(fleet, survey, &single);
             progress.stage("the fleet-standard design on every vehicle", Some(l2.total));
-            let mut pass =
-                acc::StandardPass::new(fleet, &single, survey, &bank_names, cfg.feasible_share);
+            let mut pass = acc::StandardPass::new(
+                fleet,
+                &single,
+                survey,
+                &bank_names,
+                cfg.feasible_share,
+                cfg.objective,
+            );
             let s2 = source.pass(fleet, &single, &l2, &mut pass, progress)?;
             stats.pairs += s2.pairs;
             stats.design_steps += s2.design_steps;
             stats.calls += s2.calls;
             stats.cases += s2.cases;
             stats.eval_seconds += s2.eval_seconds;
-            Some(standard_of(
+            Some(standard::standard_of(
                 fleet,
                 survey,
                 &designs,
@@ -355,6 +388,7 @@ pub fn run(
                 index,
                 pass.vehicles,
                 &vehicles,
+                cfg.objective,
             ))
         }
     };
@@ -371,7 +405,8 @@ pub fn run(
                     &survey.vehicles[v],
                     v,
                     cfg.feasible_share,
-                    best.cost_money,
+                    cfg.objective,
+                    best.rank_cost(),
                     rc,
                     ev,
                 )?;
@@ -385,7 +420,7 @@ pub fn run(
             progress.advance(1);
         }
     }
-    let (landscape, by_count) = landscapes(
+    let (landscape, by_count) = standard::landscapes(
         survey,
         fleet,
         &designs,
@@ -393,10 +428,11 @@ pub fn run(
         &sums,
         standard.as_ref(),
         &ceilings,
+        cfg.objective,
     );
     let budget = cfg.budget_money.or(fleet.economics.capital_budget_money);
-    let plan = totals::budget(&vehicles, budget);
-    let totals = totals::totals(fleet, &vehicles, standard.as_ref(), &plan);
+    let plan = totals::budget(&vehicles, budget, cfg.objective);
+    let totals = totals::totals(fleet, &vehicles, standard.as_ref(), &plan, cfg.objective);
     Ok(FleetStudy {
         name: fleet.name.clone(),
         currency: fleet.economics.base.money(),
@@ -424,116 +460,12 @@ pub fn run(
             .map(|f| (f.as_str().to_string(), fleet.economics.fuel_price_per_l[f]))
             .collect(),
         electricity_money_per_kwh: fleet.economics.electricity_price_per_kwh,
+        discount_rate: (!cfg.objective.is_j()).then_some(fleet.economics.base.discount_rate),
+        fuel_escalation: (!cfg.objective.is_j()).then_some(fleet.economics.base.fuel_escalation),
         capital_lines_money: crate::econ::capital::named_lines(&fleet.economics.base),
         source: source.describe(),
         stats,
         certificate,
         seconds: started.elapsed().as_secs_f64(),
     })
-}
-
-/// The standard design from its index and the second pass.
-#[allow(clippy::too_many_arguments)]
-fn standard_of(
-    fleet: &Fleet,
-    survey: &Survey,
-    designs: &FleetDesigns,
-    bank_names: &[String],
-    index: u64,
-    per_vehicle: Vec<standard::StandardVehicle>,
-    vehicles: &[VehicleResult],
-) -> Standard {
-    let d = designs.grid.design(index);
-    let w = |v: usize| fleet.vehicles[v].weight;
-    let saving_money = per_vehicle
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.equipped)
-        .filter_map(|(v, s)| s.design.as_ref().map(|d| w(v) * d.saving_money))
-        .sum();
-    let optimum_saving_money = vehicles
-        .iter()
-        .filter(|r| r.worth_equipping())
-        .filter_map(|r| r.optimum().map(|b| r.weight * b.saving_money))
-        .sum();
-    let conventional_cost_money = survey
-        .vehicles
-        .iter()
-        .enumerate()
-        .map(|(v, s)| w(v) * s.conventional_cost_money())
-        .sum();
-    Standard {
-        index,
-        bank: bank_names[d.bank].clone(),
-        banks: d.banks,
-        soc_low: d.soc_low,
-        soc_high: d.soc_high,
-        vehicles: per_vehicle,
-        saving_money,
-        optimum_saving_money,
-        conventional_cost_money,
-    }
-}
-
-/// The standard's threshold landscape and the fleet's best saving per (bank, count).
-fn landscapes(
-    survey: &Survey,
-    fleet: &Fleet,
-    designs: &FleetDesigns,
-    bank_names: &[String],
-    sums: &standard::StandardSums,
-    standard: Option<&Standard>,
-    ceilings: &[Option<f64>],
-) -> (Option<Landscape>, Vec<CountSaving>) {
-    let conv: f64 = survey
-        .vehicles
-        .iter()
-        .zip(&fleet.vehicles)
-        .map(|(s, v)| v.weight * s.conventional_cost_money())
-        .sum();
-    let g = &designs.grid;
-    let mut by_count = Vec::new();
-    for b in &g.blocks {
-        for n in b.n_min..=b.n_max {
-            let start = b.first + (n - b.n_min) as u64 * b.pairs;
-            let best = (start..start + b.pairs)
-                .map(|i| sums.saving_money[i as usize])
-                .fold(0.0, f64::max);
-            by_count.push(CountSaving {
-                bank: bank_names[b.bank].clone(),
-                banks: n,
-                saving_money: best,
-                ceiling_money: ceilings.get(by_count.len()).copied().flatten(),
-            });
-        }
-    }
-    let landscape = standard.and_then(|s| {
-        let b = g.blocks.iter().find(|b| bank_names[b.bank] == s.bank)?;
-        let step = g.spec.soc_step;
-        let units = |x: f64| (x / step).round() as i64;
-        let lows: Vec<i64> = (b.k_low_min..=b.k_low_max).collect();
-        let highs: Vec<i64> = (b.k_low_min + b.gap_units..=b.k_high_max).collect();
-        let mut cells = vec![vec![None; lows.len()]; highs.len()];
-        let start = b.first + (s.banks - b.n_min) as u64 * b.pairs;
-        for (k, d) in g.designs(start..start + b.pairs).iter().enumerate() {
-            let i = (units(d.soc_low) - b.k_low_min) as usize;
-            let j = (units(d.soc_high) - b.k_low_min - b.gap_units) as usize;
-            let at = start as usize + k;
-            if i < lows.len() && j < highs.len() {
-                cells[j][i] = Some(if sums.feasible[at] > 0.0 {
-                    Some(conv - sums.saving_money[at])
-                } else {
-                    None
-                });
-            }
-        }
-        Some(Landscape {
-            bank: s.bank.clone(),
-            banks: s.banks,
-            soc_low: lows.iter().map(|k| *k as f64 * step).collect(),
-            soc_high: highs.iter().map(|k| *k as f64 * step).collect(),
-            cells,
-        })
-    });
-    (landscape, by_count)
 }

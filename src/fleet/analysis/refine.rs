@@ -2,9 +2,10 @@
 //! together over a [`MultiCaseProblem`] holding the vehicle's days once per generator option
 //! (weights `1/days`, the stated feasible share), one evaluator call per round
 //! ([`together::run_together_on`]), with the bank, the count, the two thresholds and the
-//! generator as genes. Their best designs are then judged like the grid's (mean J without
-//! penalty over every day, [`super::vehicle::Sums`]), and the better of the three is the
-//! vehicle's optimum.
+//! generator as genes, minimising the study's objective (J, or −NPV, each with J's
+//! infeasibility penalty: [`crate::optim::Objective::cost`]). Their best designs are then
+//! judged like the grid's (the objective's mean cost without penalty over every day,
+//! [`super::vehicle::Sums`]), and the better of the three is the vehicle's optimum.
 //!
 //! Memory: unlike the grid pass, which streams days, this holds one vehicle's cases (its
 //! days × generator options) while its runs go.
@@ -18,7 +19,7 @@ use crate::fleet::engine::Outcome;
 use crate::fleet::survey::VehicleSurvey;
 use crate::fleet::{Fleet, FleetError};
 use crate::optim::together::{self, Job, SharedProblem};
-use crate::optim::{MultiCaseProblem, Outcome as RunOutcome, Space, ga, sa};
+use crate::optim::{MultiCaseProblem, Objective, Outcome as RunOutcome, Space, ga, sa};
 use crate::sim::Case;
 
 /// Settings of the refinement.
@@ -42,7 +43,8 @@ impl Default for RefineConfig {
     }
 }
 
-/// Refines vehicle `v`'s optimum (whose grid best has mean J `grid_cost`).
+/// Refines vehicle `v`'s optimum under `objective` (whose grid best has mean cost
+/// `grid_cost`: J, or −NPV).
 #[allow(clippy::too_many_arguments)]
 pub fn refine(
     fleet: &Fleet,
@@ -50,6 +52,7 @@ pub fn refine(
     survey: &VehicleSurvey,
     v: usize,
     share: f64,
+    objective: Objective,
     grid_cost: f64,
     cfg: &RefineConfig,
     evaluator: &mut dyn Evaluator,
@@ -94,16 +97,25 @@ pub fn refine(
         weights,
         min_feasible_share: share,
         evaluator,
-        // The fleet judges designs by their mean J (fleet::analysis::vehicle).
-        objective: crate::optim::Objective::J,
+        // The fleet judges designs by the objective's mean cost (fleet::analysis::vehicle).
+        objective,
     };
     let (outcomes, rounds) = together::run_together_on(&mut problem, jobs);
     let mut best = Vec::new();
     for o in outcomes {
         best.push(o?.best);
     }
-    let judged = judge(fleet, v, survey, share, &refs, &best, problem.evaluator)?;
-    let gap = |d: &DesignSummary| (d.cost_money - grid_cost) / grid_cost;
+    let judged = judge(
+        fleet,
+        v,
+        survey,
+        share,
+        objective,
+        &refs,
+        &best,
+        problem.evaluator,
+    )?;
+    let gap = |d: &DesignSummary| (d.rank_cost() - grid_cost) / grid_cost.abs();
     Ok(Some(Refined {
         ga_gap: gap(&judged[0]),
         sa_gap: gap(&judged[1]),
@@ -115,11 +127,13 @@ pub fn refine(
 }
 
 /// Each of `designs` judged over every day of its generator, as the grid pass judges.
+#[allow(clippy::too_many_arguments)]
 fn judge(
     fleet: &Fleet,
     v: usize,
     survey: &VehicleSurvey,
     share: f64,
+    objective: Objective,
     cases: &[&Case],
     designs: &[Design],
     evaluator: &mut dyn Evaluator,
@@ -157,6 +171,7 @@ fn judge(
                 .position(|g| *g == d.generator)
                 .unwrap_or(0);
             summarise(
+                objective,
                 s,
                 survey,
                 &econ,

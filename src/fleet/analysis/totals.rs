@@ -1,9 +1,11 @@
 //! Fleet totals and the plan under the budget.
 //!
 //! - [`budget`]: the retrofit plan ([`Budget`]): the knapsack over every vehicle's
-//!   capex–saving options within the capital budget (the manifest's, or without one
-//!   everything worth doing), the plan in retrofit order (best saving per dollar first) and
-//!   the saving-vs-capex frontier.
+//!   capex–value options within the capital budget (the manifest's, or without one
+//!   everything worth doing), the plan in retrofit order (best value per dollar first) and
+//!   the value-vs-capex frontier. The value is the objective's
+//!   ([`super::vehicle::reference`]): the saving under J, the NPV under NPV; under NPV the
+//!   plan, its picks and the totals carry `npv_money` beside the (undiscounted) saving.
 //! - [`totals`]: for the conventional fleet and three retrofits — each vehicle's optimum
 //!   where it pays, the standard design where it pays, and the plan under the budget — the
 //!   vehicles equipped, capex, fuel and CO₂ per year (per fuel), savings and the paybacks.
@@ -11,10 +13,11 @@
 //! Per-year figures are means over each vehicle's logged days × days per year, summed over
 //! vehicles with their count (weight).
 
-use super::knapsack::{self, FrontierPoint};
+use super::knapsack;
 use super::standard::Standard;
 use super::vehicle::{DesignSummary, VehicleResult};
 use crate::fleet::{Fleet, Fuel};
+use crate::optim::Objective;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -29,6 +32,40 @@ pub struct Pick {
     /// For all `units` vehicles, $.
     pub capex_money: f64,
     pub saving_money: f64,
+    /// Under NPV (absent under J): the NPV of all `units` vehicles, money.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub npv_money: Option<f64>,
+}
+
+impl Pick {
+    /// What the plan maximised: the saving under J, the NPV under NPV.
+    pub fn value_money(&self) -> f64 {
+        self.npv_money.unwrap_or(self.saving_money)
+    }
+}
+
+/// One point of the value-vs-capex curve.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CurvePoint {
+    /// The budget (in whole units of the resolution) from which this value is reached, $.
+    pub budget_money: f64,
+    /// Capex of the plan, $.
+    pub capex_money: f64,
+    /// Under J: the plan's saving over the horizon.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub saving_money: Option<f64>,
+    /// Under NPV: the plan's NPV.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub npv_money: Option<f64>,
+    /// Vehicles equipped.
+    pub vehicles: f64,
+}
+
+impl CurvePoint {
+    /// The plan's value: the saving under J, the NPV under NPV.
+    pub fn value_money(&self) -> f64 {
+        self.saving_money.or(self.npv_money).unwrap_or(0.0)
+    }
 }
 
 /// The plan under the budget.
@@ -41,21 +78,38 @@ pub struct Budget {
     /// vehicle costs, whichever is larger.
     pub solved_money: f64,
     pub resolution_money: f64,
-    /// In retrofit order (saving per dollar, highest first).
+    /// In retrofit order (value per dollar, highest first).
     pub picks: Vec<Pick>,
     pub capex_money: f64,
+    /// The plan's saving over the horizon (undiscounted).
     pub saving_money: f64,
-    pub frontier: Vec<FrontierPoint>,
+    /// Under NPV (absent under J): the plan's NPV, what it maximised.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub npv_money: Option<f64>,
+    pub frontier: Vec<CurvePoint>,
 }
 
-/// The retrofit plan within `budget_money` (see the module documentation).
-pub fn budget(vehicles: &[VehicleResult], budget_money: Option<f64>) -> Budget {
+impl Budget {
+    /// What the plan maximised: the saving under J, the NPV under NPV.
+    pub fn value_money(&self) -> f64 {
+        self.npv_money.unwrap_or(self.saving_money)
+    }
+}
+
+/// The retrofit plan within `budget_money` (see the module documentation), maximising
+/// `objective`'s value.
+pub fn budget(
+    vehicles: &[VehicleResult],
+    budget_money: Option<f64>,
+    objective: Objective,
+) -> Budget {
+    let npv = !objective.is_j();
     let mut groups = Vec::new();
     for r in vehicles {
         let opts: Vec<(f64, f64)> = r
             .options
             .iter()
-            .map(|o| (o.capex_money, o.saving_money))
+            .map(|o| (o.capex_money, o.value_money()))
             .collect();
         groups.extend(knapsack::groups_of(r.index, r.weight, &opts));
     }
@@ -77,16 +131,28 @@ pub fn budget(vehicles: &[VehicleResult], budget_money: Option<f64>) -> Budget {
         .iter()
         .map(|(g, c)| {
             let r = &vehicles[g.vehicle];
+            let d = &r.options[c.option];
             Pick {
                 vehicle: g.vehicle,
                 id: r.id.clone(),
                 units: g.units,
-                design: r.options[c.option].clone(),
+                design: d.clone(),
                 capex_money: c.capex_money,
-                saving_money: c.saving_money,
+                // The knapsack's figure is the value; under NPV the saving is the design's.
+                saving_money: if npv {
+                    d.saving_money * g.units
+                } else {
+                    c.saving_money
+                },
+                npv_money: npv.then_some(c.saving_money),
             }
         })
         .collect();
+    let saving_money = if npv {
+        picks.iter().map(|p| p.saving_money).sum()
+    } else {
+        plan.saving_money
+    };
     // Merge the groups of one entry that took the same design.
     let mut merged: Vec<Pick> = Vec::new();
     for p in picks.drain(..) {
@@ -98,13 +164,14 @@ pub fn budget(vehicles: &[VehicleResult], budget_money: Option<f64>) -> Budget {
                 m.units += p.units;
                 m.capex_money += p.capex_money;
                 m.saving_money += p.saving_money;
+                m.npv_money = m.npv_money.zip(p.npv_money).map(|(a, b)| a + b);
             }
             None => merged.push(p),
         }
     }
     merged.sort_by(|a, b| {
-        (b.saving_money / b.capex_money.max(1e-9))
-            .total_cmp(&(a.saving_money / a.capex_money.max(1e-9)))
+        (b.value_money() / b.capex_money.max(1e-9))
+            .total_cmp(&(a.value_money() / a.capex_money.max(1e-9)))
             .then(a.vehicle.cmp(&b.vehicle))
     });
     Budget {
@@ -112,8 +179,19 @@ pub fn budget(vehicles: &[VehicleResult], budget_money: Option<f64>) -> Budget {
         solved_money: solved,
         resolution_money: sol.resolution_money,
         capex_money: plan.capex_money,
-        saving_money: plan.saving_money,
-        frontier: sol.frontier(),
+        saving_money,
+        npv_money: npv.then_some(plan.saving_money),
+        frontier: sol
+            .frontier()
+            .into_iter()
+            .map(|p| CurvePoint {
+                budget_money: p.budget_money,
+                capex_money: p.capex_money,
+                saving_money: (!npv).then_some(p.saving_money),
+                npv_money: npv.then_some(p.saving_money),
+                vehicles: p.vehicles,
+            })
+            .collect(),
         picks: merged,
     }
 }
@@ -135,6 +213,9 @@ pub struct Scenario {
     pub net_saving_money_per_year: f64,
     /// Over the horizon, after paying for the RAPS, $.
     pub saving_money: f64,
+    /// Under NPV (absent under J): the NPV of the equipped vehicles, money.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub npv_money: Option<f64>,
     /// capex / net saving per year, years.
     #[serde(serialize_with = "crate::sweep::nonfinite::serialize")]
     pub payback_years: f64,
@@ -151,7 +232,12 @@ pub struct Totals {
     pub paybacks: Vec<(usize, f64, f64)>,
 }
 
-fn scenario(fleet: &Fleet, name: &str, equipped: &[(usize, f64, &DesignSummary)]) -> Scenario {
+fn scenario(
+    fleet: &Fleet,
+    name: &str,
+    equipped: &[(usize, f64, &DesignSummary)],
+    objective: Objective,
+) -> Scenario {
     let mut s = Scenario {
         name: name.to_string(),
         vehicles: 0.0,
@@ -161,6 +247,7 @@ fn scenario(fleet: &Fleet, name: &str, equipped: &[(usize, f64, &DesignSummary)]
         co2_saved_t_per_year: BTreeMap::new(),
         net_saving_money_per_year: 0.0,
         saving_money: 0.0,
+        npv_money: (!objective.is_j()).then_some(0.0),
         payback_years: f64::INFINITY,
     };
     for f in Fuel::ALL {
@@ -176,6 +263,9 @@ fn scenario(fleet: &Fleet, name: &str, equipped: &[(usize, f64, &DesignSummary)]
             units * d.fuel_saved_l_per_year * fleet.economics.co2_kg_per_l[&fuel] / 1000.0;
         s.net_saving_money_per_year += units * d.net_saving_money_per_year;
         s.saving_money += units * d.saving_money;
+        if let Some(n) = &mut s.npv_money {
+            *n += units * d.npv_money;
+        }
     }
     if s.net_saving_money_per_year > 0.0 {
         s.payback_years = s.capex_money / s.net_saving_money_per_year;
@@ -189,6 +279,7 @@ pub fn totals(
     vehicles: &[VehicleResult],
     standard: Option<&Standard>,
     plan: &Budget,
+    objective: Objective,
 ) -> Totals {
     let e = &fleet.economics;
     let mut conv_l: BTreeMap<Fuel, f64> = Fuel::ALL.iter().map(|f| (*f, 0.0)).collect();
@@ -206,7 +297,12 @@ pub fn totals(
         .filter(|r| r.worth_equipping())
         .filter_map(|r| r.optimum().map(|d| (r.index, r.weight, d)))
         .collect();
-    let mut scenarios = vec![scenario(fleet, "each vehicle's optimum", &optimum)];
+    let mut scenarios = vec![scenario(
+        fleet,
+        "each vehicle's optimum",
+        &optimum,
+        objective,
+    )];
     if let Some(s) = standard {
         let eq: Vec<(usize, f64, &DesignSummary)> = s
             .vehicles
@@ -215,7 +311,7 @@ pub fn totals(
             .filter(|(_, sv)| sv.equipped)
             .filter_map(|(v, sv)| sv.design.as_ref().map(|d| (v, fleet.vehicles[v].weight, d)))
             .collect();
-        scenarios.push(scenario(fleet, "the standard design", &eq));
+        scenarios.push(scenario(fleet, "the standard design", &eq, objective));
     }
     let planned: Vec<(usize, f64, &DesignSummary)> = plan
         .picks
@@ -230,6 +326,7 @@ pub fn totals(
             "the plan (no budget given)"
         },
         &planned,
+        objective,
     ));
     for s in &mut scenarios {
         s.fuel_l_per_year = conv_l

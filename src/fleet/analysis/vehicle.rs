@@ -11,13 +11,21 @@
 //!
 //! **Feasibility.** A design is feasible for a vehicle when it is feasible (its own §11 flag)
 //! on at least the stated share of the vehicle's days (`--feasible-share`, 1 = every day).
-//! Designs are ranked feasible first, then by mean J without the infeasibility penalty.
+//! Designs are ranked feasible first, then by the mean over the days of the chosen
+//! objective's cost without the infeasibility penalty ([`Objective::plain_cost`]): J, or
+//! −NPV (`--objective npv`).
+//!
+//! **Value.** What the fleet's frontier, standard pack and budget plan maximise is the
+//! objective's value: `reference − cost`, the conventional van's cost − J (the saving)
+//! under J, 0 − (−NPV) = the NPV under NPV (the NPV is already measured against the
+//! conventional van) ([`reference`]). At a zero discount rate and no fuel escalation the two
+//! agree up to when replacements are paid.
 
 use crate::design::Design;
 use crate::econ::Economics;
 use crate::fleet::engine::Outcome;
 use crate::fleet::survey::VehicleSurvey;
-use crate::optim::Score;
+use crate::optim::{Objective, Score};
 use serde::Serialize;
 
 /// Sums over the days seen of one (vehicle, generator option, design).
@@ -67,12 +75,35 @@ impl Sums {
         self.cost_money / self.days.max(1) as f64
     }
 
-    /// The ranking score: share-feasible first, then mean J.
-    pub fn score(&self, days: u64, share: f64) -> Score {
+    /// Mean NPV over the days, money.
+    pub fn mean_npv(&self) -> f64 {
+        self.npv_money / self.days.max(1) as f64
+    }
+
+    /// The mean over the days of `objective`'s cost without the penalty: mean J, or −(mean
+    /// NPV), money.
+    pub fn cost(&self, objective: Objective) -> f64 {
+        match objective {
+            Objective::J => self.mean_cost(),
+            Objective::Npv => -self.mean_npv(),
+        }
+    }
+
+    /// The ranking score: share-feasible first, then the objective's mean cost.
+    pub fn score(&self, days: u64, share: f64, objective: Objective) -> Score {
         Score {
-            cost: self.mean_cost(),
+            cost: self.cost(objective),
             feasible: self.feasible(days, share),
         }
+    }
+}
+
+/// What a design's value is measured from (module documentation): the conventional van's
+/// cost `conventional_money` under J, 0 under NPV; value = reference − cost.
+pub fn reference(objective: Objective, conventional_money: f64) -> f64 {
+    match objective {
+        Objective::J => conventional_money,
+        Objective::Npv => 0.0,
     }
 }
 
@@ -114,6 +145,9 @@ pub struct DesignSummary {
     pub break_even_money_per_l: Option<f64>,
     /// Mean NPV over the days at `economics.discount_rate` (docs/model.md §11 (time value)).
     pub npv_money: f64,
+    /// The objective the fleet ranks by (`config.objective` of the study).
+    #[serde(skip)]
+    pub objective: Objective,
 }
 
 impl DesignSummary {
@@ -123,6 +157,30 @@ impl DesignSummary {
             "{} × {} (SOC {:.2}–{:.2}), {}",
             self.design.banks, self.bank, self.design.soc_low, self.design.soc_high, self.generator
         )
+    }
+
+    /// Its ranking cost: mean J (`cost_money`) or −(mean NPV).
+    pub fn rank_cost(&self) -> f64 {
+        match self.objective {
+            Objective::J => self.cost_money,
+            Objective::Npv => -self.npv_money,
+        }
+    }
+
+    /// Its value (module documentation): `saving_money` under J, `npv_money` under NPV.
+    pub fn value_money(&self) -> f64 {
+        match self.objective {
+            Objective::J => self.saving_money,
+            Objective::Npv => self.npv_money,
+        }
+    }
+
+    /// Its ranking score: feasible first, then [`DesignSummary::rank_cost`].
+    pub fn score(&self) -> Score {
+        Score {
+            cost: self.rank_cost(),
+            feasible: self.feasible,
+        }
     }
 }
 
@@ -137,9 +195,11 @@ pub fn break_even(total_added_money: f64, saved_l_per_day: f64, horizon_days: f6
     (saved_l > 0.0).then(|| total_added_money / saved_l)
 }
 
-/// Summarises `sums` of `design` (index `index`) for a vehicle with survey `s`.
+/// Summarises `sums` of `design` (index `index`) for a vehicle with survey `s`, ranked by
+/// `objective`.
 #[allow(clippy::too_many_arguments)]
 pub fn summarise(
+    objective: Objective,
     sums: &Sums,
     s: &VehicleSurvey,
     econ: &Economics,
@@ -195,6 +255,7 @@ pub fn summarise(
             None
         },
         npv_money: sums.npv_money / n,
+        objective,
     }
 }
 
@@ -216,11 +277,12 @@ pub struct VehicleResult {
     pub generators: Vec<String>,
     /// Designs evaluated per generator option.
     pub designs: u64,
-    /// The design with the lowest mean J among those feasible on the stated share of days
-    /// (`None`: no design is).
+    /// The design with the lowest mean cost of the objective (J, or −NPV) among those
+    /// feasible on the stated share of days (`None`: no design is).
     pub best: Option<DesignSummary>,
-    /// Up to K designs on the vehicle's capex–saving frontier (the cheapest design for each
-    /// level of saving, saving > 0), by capex; the knapsack's options.
+    /// Up to K designs on the vehicle's capex–value frontier (the cheapest design for each
+    /// level of value, value > 0: the saving under J, the NPV under NPV), by capex; the
+    /// knapsack's options.
     pub options: Vec<DesignSummary>,
     /// The GA/SA refinement of the optimum, when asked for.
     pub refined: Option<Refined>,
@@ -229,10 +291,7 @@ pub struct VehicleResult {
 impl VehicleResult {
     /// The vehicle's optimum: the grid's best, or the refinement's when it is better.
     pub fn optimum(&self) -> Option<&DesignSummary> {
-        let score = |d: &DesignSummary| Score {
-            cost: d.cost_money,
-            feasible: d.feasible,
-        };
+        let score = |d: &DesignSummary| d.score();
         match (&self.best, &self.refined) {
             (Some(b), Some(r)) if score(r.best()).better_than(&score(b)) => Some(r.best()),
             (Some(b), _) => Some(b),
@@ -241,26 +300,30 @@ impl VehicleResult {
         }
     }
 
-    /// Whether the vehicle should get a RAPS: its optimum saves money over the horizon.
+    /// Whether the vehicle should get a RAPS: its optimum's value is positive (it saves
+    /// money over the horizon under J; its NPV is positive under NPV).
     pub fn worth_equipping(&self) -> bool {
-        self.optimum().is_some_and(|b| b.saving_money > 0.0)
+        self.optimum().is_some_and(|b| b.value_money() > 0.0)
     }
 }
 
-/// The capex–saving frontier of `candidates` (feasible, saving > 0): for rising capex,
-/// each design that saves more than every cheaper one; then at most `k` of them, spread
-/// evenly along the frontier and always keeping the largest saving.
+/// The capex–value frontier of `candidates` (feasible, value > 0; [`DesignSummary::value_money`]):
+/// for rising capex, each design whose value is above every cheaper one's; then at most `k`
+/// of them, spread evenly along the frontier and always keeping the largest value.
 pub fn frontier(mut candidates: Vec<DesignSummary>, k: usize) -> Vec<DesignSummary> {
-    candidates.retain(|c| c.feasible && c.saving_money > 0.0);
+    candidates.retain(|c| c.feasible && c.value_money() > 0.0);
     candidates.sort_by(|a, b| {
         a.capex_money
             .total_cmp(&b.capex_money)
-            .then(b.saving_money.total_cmp(&a.saving_money))
+            .then(b.value_money().total_cmp(&a.value_money()))
             .then(a.index.cmp(&b.index))
     });
     let mut front: Vec<DesignSummary> = Vec::new();
     for c in candidates {
-        if front.last().is_none_or(|f| c.saving_money > f.saving_money) {
+        if front
+            .last()
+            .is_none_or(|f| c.value_money() > f.value_money())
+        {
             if front.last().is_some_and(|f| f.capex_money == c.capex_money) {
                 front.pop();
             }
@@ -287,7 +350,8 @@ pub struct Refined {
     pub evaluations: u64,
     /// Evaluator calls.
     pub calls: u64,
-    /// `(J_GA − J_grid)/J_grid` and the same for SA (negative: better than the grid).
+    /// `(c_GA − c_grid)/|c_grid|` of the objective's cost c (J, or −NPV), and the same for SA
+    /// (negative: better than the grid).
     pub ga_gap: f64,
     pub sa_gap: f64,
 }
@@ -296,11 +360,7 @@ impl Refined {
     /// The better of GA and SA.
     pub fn best(&self) -> &DesignSummary {
         let (g, s) = (&self.ga, &self.sa);
-        let score = |d: &DesignSummary| crate::optim::Score {
-            cost: d.cost_money,
-            feasible: d.feasible,
-        };
-        if score(s).better_than(&score(g)) {
+        if s.score().better_than(&g.score()) {
             s
         } else {
             g

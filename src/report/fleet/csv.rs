@@ -2,7 +2,10 @@
 //! days and optimum), `options.csv` (each entry's capex–saving options, the knapsack's
 //! input), `plan.csv` (the retrofit order within the budget), `frontier.csv` (the
 //! saving-vs-capex curve), `standard.csv` (the standard design on each entry) and
-//! `totals.csv` (the fleet per scenario). Field names carry their units; numbers are written
+//! `totals.csv` (the fleet per scenario). Under `--objective npv` the files that carry what
+//! the plan maximised name it: `plan.csv` and `totals.csv` add NPV columns at the end and
+//! `frontier.csv`'s curve is `npv_money` (J's files are as they always were). Field names
+//! carry their units; numbers are written
 //! in shortest round-trip form with `inf`, `-inf` and `nan` for non-finite values and an
 //! empty field for "none" (the sweep CSV's convention, [`crate::sweep::csv::number`]).
 
@@ -158,7 +161,8 @@ pub fn options_csv(s: &FleetStudy) -> String {
 
 /// `plan.csv`.
 pub fn plan_csv(s: &FleetStudy) -> String {
-    let header = with_design(&[
+    let npv = s.plan.npv_money.is_some();
+    let mut header = with_design(&[
         "order",
         "vehicle_id",
         "vehicles",
@@ -167,7 +171,10 @@ pub fn plan_csv(s: &FleetStudy) -> String {
         "running_capex_money",
         "running_saving_money",
     ]);
-    let (mut c, mut v) = (0.0, 0.0);
+    if npv {
+        header.extend(["plan_npv_money", "running_npv_money"].map(String::from));
+    }
+    let (mut c, mut v, mut n) = (0.0, 0.0, 0.0);
     let rows = s
         .plan
         .picks
@@ -186,6 +193,10 @@ pub fn plan_csv(s: &FleetStudy) -> String {
                 number(v),
             ];
             row.extend(design_fields(Some(&p.design)));
+            if let Some(x) = p.npv_money {
+                n += x;
+                row.extend([number(x), number(n)]);
+            }
             row
         })
         .collect();
@@ -194,7 +205,12 @@ pub fn plan_csv(s: &FleetStudy) -> String {
 
 /// `frontier.csv`.
 pub fn frontier_csv(s: &FleetStudy) -> String {
-    let header = ["budget_money", "capex_money", "saving_money", "vehicles"]
+    let value = if s.plan.npv_money.is_some() {
+        "npv_money"
+    } else {
+        "saving_money"
+    };
+    let header = ["budget_money", "capex_money", value, "vehicles"]
         .map(String::from)
         .to_vec();
     let rows = s
@@ -205,7 +221,7 @@ pub fn frontier_csv(s: &FleetStudy) -> String {
             vec![
                 number(p.budget_money),
                 number(p.capex_money),
-                number(p.saving_money),
+                number(p.value_money()),
                 number(p.vehicles),
             ]
         })
@@ -247,6 +263,10 @@ pub fn totals_csv(s: &FleetStudy) -> String {
         header.push(format!("{}_co2_saved_t_per_year", f.as_str()));
     }
     header.extend(["net_saving_money_per_year", "saving_money", "payback_years"].map(String::from));
+    let npv = t.scenarios.iter().any(|sc| sc.npv_money.is_some());
+    if npv {
+        header.push("npv_money".into());
+    }
     let get =
         |m: &std::collections::BTreeMap<Fuel, f64>, f: Fuel| m.get(&f).copied().unwrap_or(0.0);
     let mut rows = Vec::new();
@@ -257,6 +277,9 @@ pub fn totals_csv(s: &FleetStudy) -> String {
         conv.push("0".into());
     }
     conv.extend(["0", "0", "inf"].map(String::from));
+    if npv {
+        conv.push("0".into());
+    }
     rows.push(conv);
     for sc in &t.scenarios {
         let mut row = vec![sc.name.clone(), number(sc.vehicles), number(sc.capex_money)];
@@ -268,6 +291,9 @@ pub fn totals_csv(s: &FleetStudy) -> String {
         row.push(number(sc.net_saving_money_per_year));
         row.push(number(sc.saving_money));
         row.push(number(sc.payback_years));
+        if let Some(x) = sc.npv_money {
+            row.push(number(x));
+        }
         rows.push(row);
     }
     table(header, rows)

@@ -32,32 +32,55 @@ pub fn budget_curve(s: &FleetStudy) -> Result<Block, ReportError> {
         if let Some(&(_, last)) = pts.last() {
             pts.push((p.budget_money, last));
         }
-        pts.push((p.budget_money, p.saving_money));
+        pts.push((p.budget_money, p.value_money()));
     }
     pts.push((
         s.plan.solved_money.max(1.0),
-        f.last().map_or(0.0, |p| p.saving_money),
+        f.last().map_or(0.0, |p| p.value_money()),
     ));
+    // Under `--objective npv` the curve is the NPV's (what the plan maximised).
+    let (what, title, caption, axis) = if super::verdict::by_npv(s) {
+        (
+            "best NPV for the budget",
+            "NPV against capital spent (the plan's efficient frontier)",
+            format!(
+                "The largest {} for every capital budget",
+                super::verdict::npv_at(s)
+            ),
+            "NPV",
+        )
+    } else {
+        (
+            "best saving for the budget",
+            "Saving against capital spent (the plan's efficient frontier)",
+            "The largest saving over the horizon for every capital budget".to_string(),
+            "Saving over the horizon",
+        )
+    };
     // The budget line spans the curve's height (some height when nothing saves money).
     let top = pts.iter().map(|p| p.1).fold(1.0, f64::max);
-    let mut series = vec![Series::new("best saving for the budget", pts)];
+    let mut series = vec![Series::new(what, pts)];
     if let Some(b) = s.plan.budget_money {
         series.push(Series::new(
             format!("budget {}", crate::report::format::amount(b, s.currency)),
             vec![(b, 0.0), (b, top)],
         ));
     }
-    let title = "Saving against capital spent (the plan's efficient frontier)";
     figure(
         "budget_curve.svg",
         format!(
-            "The largest saving over the horizon for every capital budget (multiple-choice knapsack over each vehicle's capex–saving options, capex in {} steps); the plan at the budget is the table above",
+            "{caption} (multiple-choice knapsack over each vehicle's capex–{} options, capex in {} steps); the plan at the budget is the table above",
+            if super::verdict::by_npv(s) {
+                "NPV"
+            } else {
+                "saving"
+            },
             crate::report::format::amount(s.plan.resolution_money, s.currency)
         ),
         plots::line_chart(
             title,
             &desc("Capital budget", s.currency.symbol()),
-            &desc("Saving over the horizon", s.currency.symbol()),
+            &desc(axis, s.currency.symbol()),
             &series,
             &[],
             YScale::Linear,
@@ -206,12 +229,27 @@ pub fn standard_landscape(s: &FleetStudy) -> Result<Option<Block>, ReportError> 
                 .collect()
         })
         .collect();
-    let title = format!("Fleet J over the thresholds: {} × {}", st.banks, st.bank);
+    let npv = super::verdict::by_npv(s);
+    let (cost, z_label) = if npv {
+        ("−NPV", "−NPV [$]")
+    } else {
+        ("J", "J [$]")
+    };
+    let title = format!(
+        "Fleet {cost} over the thresholds: {} × {}",
+        st.banks, st.bank
+    );
     Ok(Some(figure(
         "standard_landscape.svg",
         format!(
-            "The fleet's total J over the horizon (RAPS fitted where it pays) with {} × {} on every vehicle, over SOC_low and SOC_high; grey: feasible on no vehicle; the ring marks the standard design",
-            st.banks, st.bank
+            "The fleet's total {} (RAPS fitted where it pays) with {} × {} on every vehicle, over SOC_low and SOC_high; grey: feasible on no vehicle; the ring marks the standard design",
+            if npv {
+                format!("−NPV (minus its {})", super::verdict::npv_at(s))
+            } else {
+                "J over the horizon".into()
+            },
+            st.banks,
+            st.bank
         ),
         plots::heat_map(
             &HeatMap {
@@ -221,7 +259,7 @@ pub fn standard_landscape(s: &FleetStudy) -> Result<Option<Block>, ReportError> 
                 xs: &l.soc_low,
                 ys: &l.soc_high,
                 z: &z,
-                z_label: "J [$]",
+                z_label,
                 z_clip: None,
                 mark: Some((st.soc_low, st.soc_high, "standard")),
             },
@@ -236,20 +274,36 @@ pub fn standard_by_count(s: &FleetStudy) -> Result<Block, ReportError> {
     let mut series: Vec<Series> = Vec::new();
     for c in &s.by_count {
         match series.iter_mut().find(|x| x.label == c.bank) {
-            Some(x) => x.points.push((c.banks as f64, c.saving_money)),
+            Some(x) => x.points.push((c.banks as f64, c.value_money())),
             None => series.push(Series::new(
                 c.bank.clone(),
-                vec![(c.banks as f64, c.saving_money)],
+                vec![(c.banks as f64, c.value_money())],
             )),
         }
     }
+    let npv = super::verdict::by_npv(s);
+    let (what, title, axis) = if npv {
+        (
+            format!("fleet {}", super::verdict::npv_at(s)),
+            "Fleet NPV with one standard pack, by bank and count",
+            "Fleet NPV",
+        )
+    } else {
+        (
+            "fleet's saving over the horizon".to_string(),
+            "Fleet saving with one standard pack, by bank and count",
+            "Fleet saving over the horizon",
+        )
+    };
     figure(
         "standard_by_count.svg",
-        "The fleet's saving over the horizon with one pack for every vehicle (the best thresholds for each bank and count; RAPS fitted where it pays): the highest point is the standard design".into(),
+        format!(
+            "The {what} with one pack for every vehicle (the best thresholds for each bank and count; RAPS fitted where it pays): the highest point is the standard design"
+        ),
         plots::marker_chart(
-            "Fleet saving with one standard pack, by bank and count",
+            title,
             &desc("Banks in parallel", ""),
-            &desc("Fleet saving over the horizon", s.currency.symbol()),
+            &desc(axis, s.currency.symbol()),
             &series,
             Size::new(900, 400),
         ),

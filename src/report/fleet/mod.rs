@@ -40,6 +40,30 @@ const CSVS: [(&str, CsvWriter); 6] = [
 ];
 
 fn method(s: &FleetStudy) -> Vec<String> {
+    let mut items = method_j(s);
+    if verdict::by_npv(s) {
+        // What J ranks (the lowest mean J, the saving), the NPV ranks under `--objective npv`.
+        for item in &mut items {
+            *item = item
+                .replace(
+                    "among those the lowest mean J wins",
+                    "among those the highest mean NPV wins",
+                )
+                .replace("capex–saving frontier", "capex–NPV frontier")
+                .replace("each level of saving", "each level of NPV")
+                .replace("by saving per unit of capex", "by NPV per unit of capex")
+                .replace(
+                    "fitted only where it is feasible and saves money",
+                    "fitted only where it is feasible and its NPV is positive",
+                )
+                .replace("the saving given up", "the NPV given up");
+        }
+    }
+    items
+}
+
+/// The method's items as under J (the default).
+fn method_j(s: &FleetStudy) -> Vec<String> {
     let m = s.currency;
     let c = &s.config;
     let g = &c.grid;
@@ -127,6 +151,16 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
             verdict::trim(s.horizon_years),
             verdict::trim(s.days_per_year)
         )),
+    ];
+    if verdict::by_npv(s) {
+        b.push(Block::Paragraph(format!(
+            "**Objective: {}** (`--objective {}`), not the thesis' J: each vehicle's optimum, the standard pack, the capex–NPV frontiers and the budget plan maximise the {}; the tables show the NPV where they show what was ranked, and savings elsewhere stay undiscounted (the conventional van's cost − J).",
+            s.config.objective.describe(),
+            s.config.objective.name(),
+            verdict::npv_at(s)
+        )));
+    }
+    b.extend([
         Block::Heading(2, "The fleet at a glance".into()),
         Block::Table(tables::totals_table(s)),
         Block::Heading(2, "Each vehicle's best design".into()),
@@ -136,7 +170,7 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
         )),
         Block::Table(tables::vehicles_table(s)),
         Block::Heading(2, "Retrofit order under the budget".into()),
-    ];
+    ]);
     if s.plan.picks.is_empty() {
         // Nothing to list and a flat curve: say why instead (the binding constraint).
         let horizon = format!("{} years", verdict::trim(s.horizon_years));
@@ -149,6 +183,18 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
     }
     b.push(Block::Heading(2, "The fleet-standard design".into()));
     match &s.standard {
+        Some(st) if verdict::by_npv(s) => {
+            b.push(Block::Paragraph(format!(
+                "One pack for every vehicle that gets a RAPS: **{}**, with each vehicle's best generator for it, fitted where it is feasible and its NPV is positive. Its fleet {} is {} against {} with each vehicle's own optimum: standardising costs {} of NPV ({:.1} % of it).",
+                st.words(),
+                verdict::npv_at(s),
+                amount(st.value_money(), m),
+                amount(st.optimum_value_money(), m),
+                amount(st.cost_money(), m),
+                100.0 * st.cost_share_of_saving()
+            )));
+            push_standard(&mut b, s)?;
+        }
         Some(st) => {
             b.push(Block::Paragraph(format!(
                 "One pack for every vehicle that gets a RAPS: **{}**, with each vehicle's best generator for it, fitted where it is feasible and pays. It saves {} over the horizon against {} with each vehicle's own optimum: standardising costs {} ({:.1} % of the saving).",
@@ -158,13 +204,7 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
                 amount(st.cost_money(), m),
                 100.0 * st.cost_share_of_saving()
             )));
-            if let Some(t) = tables::standard_table(s) {
-                b.push(Block::Table(t));
-            }
-            if let Some(f) = figures::standard_landscape(s)? {
-                b.push(f);
-            }
-            b.push(figures::standard_by_count(s)?);
+            push_standard(&mut b, s)?;
         }
         None => b.push(Block::Paragraph(
             "No single pack saves money on any vehicle, so there is no standard design.".into(),
@@ -191,9 +231,35 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
     Ok(b)
 }
 
+/// The standard pack's table and figures.
+fn push_standard(b: &mut Vec<Block>, s: &FleetStudy) -> Result<(), ReportError> {
+    if let Some(t) = tables::standard_table(s) {
+        b.push(Block::Table(t));
+    }
+    if let Some(f) = figures::standard_landscape(s)? {
+        b.push(f);
+    }
+    b.push(figures::standard_by_count(s)?);
+    Ok(())
+}
+
 /// The plan's sentence, its table and the budget curve (a plan with picks).
 fn push_plan(b: &mut Vec<Block>, s: &FleetStudy, m: Money) -> Result<(), ReportError> {
-    b.push(Block::Paragraph(match s.plan.budget_money {
+    let npv = verdict::by_npv(s).then(|| verdict::npv_at(s));
+    b.push(Block::Paragraph(match (s.plan.budget_money, npv) {
+        (Some(x), Some(npv)) => format!(
+            "The plan with the largest {npv} within the {} budget, in the order to retrofit (NPV per dollar first): {} of capex for an NPV of {} ({} saved over the horizon, undiscounted).",
+            amount(x, m),
+            amount(s.plan.capex_money, m),
+            amount(s.plan.value_money(), m),
+            amount(s.plan.saving_money, m)
+        ),
+        (None, Some(_)) => format!(
+            "The manifest sets no capital budget (`capital_budget_money`): the plan is every vehicle with a positive NPV, in the order to retrofit (NPV per dollar first), {} of capex for an NPV of {}.",
+            amount(s.plan.capex_money, m),
+            amount(s.plan.value_money(), m)
+        ),
+        (budget, None) => match budget {
         Some(x) => format!(
             "The plan with the largest saving within the {} budget, in the order to retrofit (saving per dollar first): {} of capex for {} saved over the horizon.",
             amount(x, m),
@@ -205,6 +271,7 @@ fn push_plan(b: &mut Vec<Block>, s: &FleetStudy, m: Money) -> Result<(), ReportE
             amount(s.plan.capex_money, m),
             amount(s.plan.saving_money, m)
         ),
+        },
     }));
     b.push(Block::Table(tables::plan_table(s)));
     b.push(figures::budget_curve(s)?);

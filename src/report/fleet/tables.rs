@@ -2,7 +2,7 @@
 //! glance ([`totals_table`]), the retrofit order ([`plan_table`]) and the standard design on
 //! each vehicle ([`standard_table`]).
 
-use super::verdict::{count, entry_name, thousands};
+use super::verdict::{by_npv, count, entry_name, thousands};
 use crate::fleet::Fuel;
 use crate::fleet::analysis::FleetStudy;
 use crate::fleet::analysis::vehicle::DesignSummary;
@@ -19,6 +19,19 @@ fn pack(d: &DesignSummary) -> (String, String) {
 
 fn pct(x: f64) -> String {
     format!("{:.0} %", 100.0 * x)
+}
+
+/// Under `--objective npv`, the headers of what was ranked say NPV (the figures are NPVs).
+fn npv_headers(s: &FleetStudy, t: &mut Table) {
+    if by_npv(s) {
+        for h in &mut t.header {
+            *h = h
+                .replace("saving $ (horizon)", "NPV $")
+                .replace("saving per $", "NPV per $")
+                .replace("running saving $", "running NPV $")
+                .replace("own optimum saves $", "own optimum's NPV $");
+        }
+    }
 }
 
 /// One row per vehicle entry: its days and its optimum.
@@ -64,7 +77,7 @@ pub fn vehicles_table(s: &FleetStudy) -> Table {
                     b.generator.clone(),
                     amount(b.capex_money, m),
                     amount(b.net_saving_money_per_year, m),
-                    amount(b.saving_money, m),
+                    amount(b.value_money(), m),
                     years(b.payback_years),
                     b.break_even_money_per_l.map_or("—".into(), |p| per_l(p, m)),
                 ]);
@@ -74,6 +87,7 @@ pub fn vehicles_table(s: &FleetStudy) -> Table {
         }
         t.rows.push(row);
     }
+    npv_headers(s, &mut t);
     t.header = t.header.iter().map(|h| in_currency(h, m)).collect();
     t
 }
@@ -142,10 +156,11 @@ pub fn totals_table(s: &FleetStudy) -> Table {
             by_fuel(&sc.fuel_saved_l_per_year, &fuels),
             format!("{co2:.1}"),
             amount(sc.net_saving_money_per_year, m),
-            amount(sc.saving_money, m),
+            amount(sc.npv_money.unwrap_or(sc.saving_money), m),
             years(sc.payback_years),
         ]);
     }
+    npv_headers(s, &mut tab);
     tab.header = tab.header.iter().map(|h| in_currency(h, m)).collect();
     tab
 }
@@ -173,7 +188,7 @@ pub fn plan_table(s: &FleetStudy) -> Table {
     let (mut capex, mut saving) = (0.0, 0.0);
     for (k, p) in s.plan.picks.iter().enumerate() {
         capex += p.capex_money;
-        saving += p.saving_money;
+        saving += p.value_money();
         let (d, soc) = pack(&p.design);
         t.rows.push(vec![
             (k + 1).to_string(),
@@ -183,12 +198,13 @@ pub fn plan_table(s: &FleetStudy) -> Table {
             soc,
             p.design.generator.clone(),
             amount(p.capex_money, m),
-            amount(p.saving_money, m),
-            format!("{:.2}", p.saving_money / p.capex_money.max(1e-9)),
+            amount(p.value_money(), m),
+            format!("{:.2}", p.value_money() / p.capex_money.max(1e-9)),
             amount(capex, m),
             amount(saving, m),
         ]);
     }
+    npv_headers(s, &mut t);
     t.header = t.header.iter().map(|h| in_currency(h, m)).collect();
     t
 }
@@ -215,7 +231,7 @@ pub fn standard_table(s: &FleetStudy) -> Option<Table> {
         let own = r
             .optimum()
             .filter(|_| r.worth_equipping())
-            .map_or("—".into(), |b| amount(b.saving_money, m));
+            .map_or("—".into(), |b| amount(b.value_money(), m));
         let row = match &v.design {
             None => vec![
                 entry_name(r),
@@ -239,13 +255,14 @@ pub fn standard_table(s: &FleetStudy) -> Option<Table> {
                 d.generator.clone(),
                 pct(d.feasible_share),
                 amount(d.capex_money, m),
-                amount(d.saving_money, m),
+                amount(d.value_money(), m),
                 years(d.payback_years),
                 own,
             ],
         };
         t.rows.push(row);
     }
+    npv_headers(s, &mut t);
     t.header = t.header.iter().map(|h| in_currency(h, m)).collect();
     Some(t)
 }

@@ -5,7 +5,8 @@
 //! standard or per-vehicle designs and what standardising costs, the fleet's fuel and CO₂,
 //! the payback spread, and the break-even fuel prices. "Saves" is the saving over the
 //! horizon after the RAPS has paid for itself (the conventional van's cost − J); per year it
-//! is the fuel saving less the plug-in electricity.
+//! is the fuel saving less the plug-in electricity. Under `--objective npv` the figures that
+//! were ranked (the plan's, the standard's, each vehicle's) are NPVs ([`by_npv`]).
 
 use crate::fleet::Fuel;
 use crate::fleet::analysis::FleetStudy;
@@ -100,12 +101,21 @@ fn lead(s: &FleetStudy) -> String {
         Some(b) => format!("within the {} budget", amount(b, m)),
         None => "(the manifest sets no capital budget)".into(),
     };
+    let earns = if by_npv(s) {
+        format!(
+            "has an {} of {} ({} saved over {horizon}, undiscounted)",
+            npv_at(s),
+            amount(p.value_money(), m),
+            amount(p.saving_money, m)
+        )
+    } else {
+        format!("saves {} over {horizon}", amount(p.saving_money, m))
+    };
     format!(
-        "**Equipping {} of {} {} {within} saves {} over {horizon}** ({} a year in fuel less electricity) for {} of RAPS; first in line: {}.{}",
+        "**Equipping {} of {} {} {within} {earns}** ({} a year in fuel less electricity) for {} of RAPS; first in line: {}.{}",
         count(equipped),
         count(total),
         vehicles_word(total),
-        amount(p.saving_money, m),
         amount(per_year, m),
         amount(p.capex_money, m),
         first.join(", "),
@@ -125,13 +135,18 @@ pub fn nothing_equipped(s: &FleetStudy, horizon: &str) -> String {
         .flat_map(|r| {
             r.options
                 .iter()
-                .filter(|o| o.feasible && o.saving_money > 0.0)
+                .filter(|o| o.feasible && o.value_money() > 0.0)
                 .map(move |o| (o.capex_money, r))
         })
         .min_by(|a, b| a.0.total_cmp(&b.0));
+    let (pays, does) = if by_npv(s) {
+        (format!("has a positive {}", npv_at(s)), "has one")
+    } else {
+        (format!("pays back within {horizon}"), "pays back")
+    };
     match (cheapest, s.plan.budget_money) {
         (Some((capex, r)), Some(b)) => format!(
-            "**The budget binds:** no RAPS that pays back within {horizon} fits the {} budget; {} more would equip {} (its cheapest design that pays back costs {}).",
+            "**The budget binds:** no RAPS that {pays} fits the {} budget; {} more would equip {} (its cheapest design that {does} costs {}).",
             amount(b, m),
             amount(capex - b, m),
             entry_name(r),
@@ -161,7 +176,7 @@ pub fn nothing_equipped(s: &FleetStudy, horizon: &str) -> String {
                 None => String::new(),
             };
             format!(
-                "**Nothing pays back at these prices{tail}.** No RAPS design pays back within {horizon} on any of the fleet's {} {}, at any budget.",
+                "**Nothing pays back at these prices{tail}.** No RAPS design {pays} on any of the fleet's {} {}, at any budget.",
                 count(total),
                 vehicles_word(total)
             )
@@ -178,13 +193,37 @@ fn budget_binds(s: &FleetStudy) -> Option<String> {
         .plan
         .frontier
         .iter()
-        .filter(|f| f.capex_money > b && f.saving_money > s.plan.saving_money + 0.5)
+        .filter(|f| f.capex_money > b && f.value_money() > s.plan.value_money() + 0.5)
         .min_by(|x, y| x.capex_money.total_cmp(&y.capex_money))?;
     Some(format!(
-        " The budget binds: {} more would save {} more.",
+        " The budget binds: {} more would {} {} more{}.",
         amount(next.capex_money - b, m),
-        amount(next.saving_money - s.plan.saving_money, m)
+        if by_npv(s) { "add" } else { "save" },
+        amount(next.value_money() - s.plan.value_money(), m),
+        if by_npv(s) { " of NPV" } else { "" }
     ))
+}
+
+/// Whether the study ranked by the NPV (`--objective npv`): the report then shows the NPV
+/// where it shows what was ranked.
+pub fn by_npv(s: &FleetStudy) -> bool {
+    !s.config.objective.is_j()
+}
+
+/// `NPV at 5 % real` (with the fuel escalation where there is one).
+pub fn npv_at(s: &FleetStudy) -> String {
+    let pct = |x: f64| trim(100.0 * x);
+    match (
+        s.discount_rate.unwrap_or(0.0),
+        s.fuel_escalation.unwrap_or(0.0),
+    ) {
+        (r, 0.0) => format!("NPV at {} % real", pct(r)),
+        (r, g) => format!(
+            "NPV at {} % real, fuel escalating {} % a year",
+            pct(r),
+            pct(g)
+        ),
+    }
 }
 
 /// A number without trailing zeros: `5`, `2.5`.
@@ -203,15 +242,20 @@ fn which(s: &FleetStudy) -> String {
         .filter(|r| !r.worth_equipping())
         .map(|r| match r.optimum() {
             None => format!("{} (no feasible design)", entry_name(r)),
-            Some(b) => format!("{} (best {})", entry_name(r), amount(b.saving_money, m)),
+            Some(b) => format!("{} (best {})", entry_name(r), amount(b.value_money(), m)),
         })
         .collect();
     let w: f64 = worth.iter().map(|r| r.weight).sum();
     let mut t = format!(
-        "**Which vehicles:** {} of {} {} save money with a RAPS over the horizon",
+        "**Which vehicles:** {} of {} {} {}",
         count(w),
         count(s.totals.vehicles),
-        vehicles_word(s.totals.vehicles)
+        vehicles_word(s.totals.vehicles),
+        if by_npv(s) {
+            format!("have a positive {} with a RAPS", npv_at(s))
+        } else {
+            "save money with a RAPS over the horizon".into()
+        }
     );
     if !not.is_empty() {
         t += &format!("; not worth it: {}", names(&not, 4));
@@ -232,6 +276,19 @@ fn standard(s: &FleetStudy) -> String {
         .filter(|(v, _)| v.equipped)
         .map(|(_, r)| r.weight)
         .sum();
+    if by_npv(s) {
+        return format!(
+            "**Standard or per-vehicle:** each vehicle's own optimum has a fleet {} of {}; the standard pack **{}** (with each vehicle's best generator), fitted on the {} {} where its NPV is positive, has {}: standardising costs **{}** of NPV, {:.1} % of the per-vehicle NPV.",
+            npv_at(s),
+            amount(st.optimum_value_money(), m),
+            st.words(),
+            count(fitted),
+            vehicles_word(fitted),
+            amount(st.value_money(), m),
+            amount(st.cost_money(), m),
+            100.0 * st.cost_share_of_saving(),
+        );
+    }
     format!(
         "**Standard or per-vehicle:** each vehicle's own optimum saves {} over the horizon; the standard pack **{}** (with each vehicle's best generator), fitted on the {} {} where it pays, saves {}: standardising costs **{}**, {:.1} % of the per-vehicle saving ({:.2} % of the fleet's total cost J).",
         amount(st.optimum_saving_money, m),

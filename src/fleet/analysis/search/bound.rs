@@ -1,49 +1,77 @@
 //! The certified search's bounds, in one place: for every vehicle, generator option and
-//! (bank, count) unit of the fleet grid, a floor under the mean J of every design of that
-//! unit that is feasible on the vehicle's stated share of days, and the unit's capex, both
-//! known before any design of it is simulated.
+//! (bank, count) unit of the fleet grid, a floor under the mean cost of the objective (J, or
+//! −NPV under `--objective npv`) of every design of that unit that is feasible on the
+//! vehicle's stated share of days, and the unit's capex, both known before any design of it
+//! is simulated.
 //!
 //! **The bound.** J = (design-only cost: the initial cost, eq. 4-7) + (running costs: fuel,
-//! plug-in electricity, battery replacements). [`cost_floor`] is the one function that turns
-//! a day's usage floor and the design-only cost into a J floor; it goes through
-//! [`econ::costs`] with no replacement, restart or payload, so it stays a floor for any
-//! objective that does not fall when fuel, plug-in energy or replacements rise (the thesis'
-//! J, and a discounted one). Each day gives two floors at the unit's total mass and pack
-//! (bank, count and generator fix both; the thresholds enter neither):
+//! plug-in electricity, battery replacements, and the optional restart wear, payload,
+//! degradation and carbon terms). [`cost_floor`] is the one function that turns a day's
+//! usage floor and the design-only cost into a cost floor of the objective; it goes through
+//! [`econ::costs`] with the day's own conventional fuel and no replacement, restart, payload
+//! or degradation, so it is a floor for any objective that does not fall when fuel, plug-in
+//! energy, restarts, replacements or degradation rise: J, and −NPV (each of those enters the
+//! NPV's cash flows as an outflow, discounted by `(1 + r)^−t > 0` for any rate r > −1; the
+//! conventional fuel is the day's own, the same as in its evaluation). Each day gives two
+//! floors at the unit's total mass and pack (bank, count and generator fix both; the
+//! thresholds enter neither):
 //!
 //! - `lo`, any day: [`crate::sim::floor::fuel_floor_l`] and no plug-in energy;
 //! - `hi`, a day the design is feasible on: the lower of J at the two usage points of
-//!   [`crate::sim::floor::feasible_usage_floors`] (the energy balance; J is affine in the
-//!   day's fuel and plug-in energy, so the lower of the two is a floor), less a relative
-//!   [`J_MARGIN`] for the rounding of the balance, and never below `lo`.
+//!   [`crate::sim::floor::feasible_usage_floors`] (the energy balance; J and −NPV are both
+//!   affine in the day's fuel and plug-in energy, so the lower of the two is a floor), less
+//!   [`J_MARGIN`] for the rounding of the balance (relative to J; under NPV relative to the
+//!   size of the cash flows, [`floor_scale`]), and never below `lo`.
 //!
-//! A vehicle's mean-J floor adds `hi` over its days, in day order as the fleet's sums add the
-//! days' J (rounded addition is monotone), less the largest `hi − lo` of as many days as the
+//! A vehicle's mean-cost floor adds `hi` over its days, in day order as the fleet's sums add
+//! the days' J or NPV (rounded addition is monotone, and negation is exact), less the largest `hi − lo` of as many days as the
 //! feasible share lets a feasible design fail ([`infeasible_days_allowed`]; none at share 1).
 //! Designs that are not feasible on the share never need the floor: the optimum, the
-//! frontier's candidates and the standard's savings are all share-feasible designs. A saving
-//! ceiling is then `conventional cost − J floor` ([`saving_ceiling`]).
+//! frontier's candidates and the standard's savings are all share-feasible designs. A value
+//! ceiling is then `reference − cost floor` ([`saving_ceiling`]; the reference is the
+//! conventional cost under J, 0 under NPV: [`super::super::vehicle::reference`]).
 
-use crate::econ::{self, Economics};
+use crate::econ::{self, Costs, Economics};
 use crate::fleet::Fleet;
 use crate::fleet::FleetError;
 use crate::fleet::cases;
 use crate::fleet::designs::{DesignSet, FleetDesigns};
 use crate::fleet::survey::Survey;
+use crate::optim::Objective;
 use crate::progress::Progress;
 use crate::sim::Case;
 use crate::sim::floor::{acceptance_ceiling_w, day_floor, feasible_usage_floors, fuel_floor_l};
 use rayon::prelude::*;
 
-/// The J floor of a design whose day burns at least `fuel_l_per_day`, takes at least
-/// `plug_in_kwh_per_day` overnight and whose design-only cost is `initial_money` (see the
-/// module documentation), $.
+/// The cost floor under `objective` (J, or −NPV) of a design whose day burns at least
+/// `fuel_l_per_day`, takes at least `plug_in_kwh_per_day` overnight, whose conventional van
+/// burns `conventional_fuel_l_per_day` that day and whose design-only cost is
+/// `initial_money` (see the module documentation), money.
 pub fn cost_floor(
     econ: &Economics,
+    objective: Objective,
     fuel_l_per_day: f64,
+    conventional_fuel_l_per_day: f64,
     plug_in_kwh_per_day: f64,
     initial_money: f64,
 ) -> f64 {
+    objective.plain_cost(&floor_costs(
+        econ,
+        fuel_l_per_day,
+        conventional_fuel_l_per_day,
+        plug_in_kwh_per_day,
+        initial_money,
+    ))
+}
+
+/// The costs [`cost_floor`] takes its figure from.
+fn floor_costs(
+    econ: &Economics,
+    fuel_l_per_day: f64,
+    conventional_fuel_l_per_day: f64,
+    plug_in_kwh_per_day: f64,
+    initial_money: f64,
+) -> Costs {
     // No replacement pack: the floor leaves out what only adds cost.
     let packs = econ::Packs {
         pack: 0.0,
@@ -53,9 +81,11 @@ pub fn cost_floor(
         },
     };
     // No restart, payload or degradation either: each only adds cost (their prices are
-    // ≥ 0), so J stays above the floor.
+    // ≥ 0), so J and −NPV stay above the floor. The conventional fuel enters the NPV only
+    // (its fuel saving), never J.
     let usage = econ::Usage {
         fuel_l_per_day,
+        conventional_fuel_l_per_day,
         plug_in_kwh_per_day,
         ..econ::Usage::default()
     };
@@ -66,12 +96,41 @@ pub fn cost_floor(
         packs,
         true,
     )
-    .objective
 }
 
-/// Relative margin taken off a day's energy-balance J floor: above the rounding of J's own
-/// sums and of [`econ::costs`] on the floor's usage (a few ε each).
+/// Relative margin taken off a day's energy-balance cost floor: above the rounding of the
+/// objective's own sums and of [`econ::costs`] on the floor's usage (a few ε each).
 pub const J_MARGIN: f64 = 1e-9;
+
+/// What −NPV's rounding is relative to: the size of every cash flow over the horizon (at
+/// today's prices, raised by the fuel escalation over the horizon where it is positive), so
+/// that [`J_MARGIN`] of it covers the rounding even where the NPV itself is near 0, money.
+pub fn floor_scale(econ: &Economics, c: &Costs) -> f64 {
+    let growth = (1.0 + econ.fuel_escalation.max(0.0)).powf(econ.years.max(0.0));
+    (c.npv.abs()
+        + c.initial.abs()
+        + c.fuel
+        + c.conventional_fuel
+        + c.plug_in
+        + c.carbon
+        + c.conventional_carbon)
+        * growth
+}
+
+/// `x` less [`J_MARGIN`] for the rounding: relative to `x` under J (positive), of
+/// [`floor_scale`] `scale` under NPV.
+fn less_margin(objective: Objective, x: f64, scale: f64) -> f64 {
+    match objective {
+        Objective::J => {
+            if x > 0.0 {
+                x * (1.0 - J_MARGIN)
+            } else {
+                x
+            }
+        }
+        Objective::Npv => x - J_MARGIN * scale,
+    }
+}
 
 /// The days of `days` a design may be infeasible on and still count as feasible on `share`
 /// of them ([`super::super::vehicle::Sums::feasible`]'s own comparison).
@@ -82,10 +141,11 @@ pub fn infeasible_days_allowed(days: u64, share: f64) -> u64 {
         .unwrap_or(0)
 }
 
-/// The saving ceiling of a design whose mean J is at least `cost_floor_money`, for a vehicle
-/// whose conventional van costs `conventional_money`, $.
-pub fn saving_ceiling(conventional_money: f64, cost_floor_money: f64) -> f64 {
-    conventional_money - cost_floor_money
+/// The value ceiling (saving, or NPV) of a design whose mean cost is at least
+/// `cost_floor_money`, for a vehicle whose value reference is `reference_money` (the
+/// conventional van's cost under J, 0 under NPV), money.
+pub fn saving_ceiling(reference_money: f64, cost_floor_money: f64) -> f64 {
+    reference_money - cost_floor_money
 }
 
 /// One (bank, count) of the fleet grid: designs `first..first + pairs`.
@@ -118,7 +178,7 @@ pub fn unit_of(units: &[Unit], i: u64) -> usize {
     units.partition_point(|u| u.first + u.pairs <= i)
 }
 
-/// Per vehicle: `floor[g][u]`, the mean-J floor of unit `u` with generator option `g`
+/// Per vehicle: `floor[g][u]`, the mean-cost floor of unit `u` with generator option `g`
 /// (infinite where the vehicle lacks the unit), and `capex[g][u]`.
 #[derive(Debug, Clone, Default)]
 pub struct VehicleBounds {
@@ -127,7 +187,7 @@ pub struct VehicleBounds {
 }
 
 impl VehicleBounds {
-    /// The lowest J floor of unit `u` over the generator options, $.
+    /// The lowest cost floor of unit `u` over the generator options, money.
     pub fn min_floor(&self, u: usize) -> f64 {
         self.floor
             .iter()
@@ -146,22 +206,32 @@ impl VehicleBounds {
 /// One case's (lo, hi, capex) per unit, with its vehicle and generator option.
 type Row = (usize, usize, Vec<(f64, f64, f64)>);
 
-/// The (lo, hi) J floors of one day for a unit with this design model (module
-/// documentation), $.
-pub fn day_floors(case: &Case, design: &crate::design::Design) -> (f64, f64, f64) {
+/// The (lo, hi) cost floors under `objective` of one day for a unit with this design model
+/// (module documentation), and its capex, money.
+pub fn day_floors(
+    case: &Case,
+    design: &crate::design::Design,
+    objective: Objective,
+) -> (f64, f64, f64) {
     let econ = &case.params.economics;
     let m = case.design_model(design);
     let initial = case.initial_cost(design);
     let floor = day_floor(case, m.mass_kg, acceptance_ceiling_w(case, &m));
     debug_assert_eq!(floor.fuel_l, fuel_floor_l(case, m.mass_kg));
-    let lo = cost_floor(econ, floor.fuel_l, 0.0, initial);
+    let conv = case.conventional.fuel_l;
+    let lo = cost_floor(econ, objective, floor.fuel_l, conv, 0.0, initial);
     let hi = match feasible_usage_floors(case, &floor, &m) {
         Some(points) => {
-            let j = points
+            let (j, scale) = points
                 .iter()
-                .map(|p| cost_floor(econ, p.fuel_l, p.plug_in_kwh, initial))
-                .fold(f64::INFINITY, f64::min);
-            let j = if j > 0.0 { j * (1.0 - J_MARGIN) } else { j };
+                .map(|p| {
+                    let c = floor_costs(econ, p.fuel_l, conv, p.plug_in_kwh, initial);
+                    (objective.plain_cost(&c), floor_scale(econ, &c))
+                })
+                .fold((f64::INFINITY, 0.0), |a, b| {
+                    (a.0.min(b.0), f64::max(a.1, b.1))
+                });
+            let j = less_margin(objective, j, scale);
             if j > lo { j } else { lo }
         }
         None => lo,
@@ -169,14 +239,15 @@ pub fn day_floors(case: &Case, design: &crate::design::Design) -> (f64, f64, f64
     (lo, hi, initial)
 }
 
-/// The bounds of every vehicle (one pass over the days, no design simulated), for designs
-/// feasible on `share` of their vehicle's days.
+/// The bounds of every vehicle under `objective` (one pass over the days, no design
+/// simulated), for designs feasible on `share` of their vehicle's days.
 pub fn bounds(
     fleet: &Fleet,
     designs: &FleetDesigns,
     survey: &Survey,
     units: &[Unit],
     share: f64,
+    objective: Objective,
     progress: &mut dyn Progress,
 ) -> Result<Vec<VehicleBounds>, FleetError> {
     let has = |v: usize, u: &Unit| designs.local_of(v, u.first).is_some();
@@ -191,6 +262,8 @@ pub fn bounds(
         .map(|fv| vec![vec![0.0; units.len()]; fv.generators.len()])
         .collect();
     let mut capex: Vec<Vec<Vec<f64>>> = sums.clone();
+    // Σ |hi|, what the rounding of the sums is relative to (Σ hi itself under J, hi ≥ 0).
+    let mut sizes: Vec<Vec<Vec<f64>>> = sums.clone();
     // Per vehicle, option and unit, the days' hi − lo (only where days may be infeasible).
     let mut gaps: Vec<Vec<Vec<Vec<f64>>>> = fleet
         .vehicles
@@ -232,7 +305,7 @@ pub fn bounds(
                         if !has(v, u) {
                             return (f64::INFINITY, f64::INFINITY, f64::INFINITY);
                         }
-                        day_floors(&case, &designs.grid.design(u.first))
+                        day_floors(&case, &designs.grid.design(u.first), objective)
                     })
                     .collect();
                 Ok((v, g, row))
@@ -242,6 +315,7 @@ pub fn bounds(
         for (v, g, row) in rows {
             for (u, (lo, hi, c)) in row.into_iter().enumerate() {
                 sums[v][g][u] += hi;
+                sizes[v][g][u] += hi.abs();
                 capex[v][g][u] = c;
                 if allowed[v] > 0 {
                     gaps[v][g][u].push(hi - lo);
@@ -254,18 +328,21 @@ pub fn bounds(
         .into_iter()
         .zip(capex)
         .zip(gaps)
+        .zip(sizes)
         .enumerate()
-        .map(|(v, ((floor, capex), gaps))| {
+        .map(|(v, (((floor, capex), gaps), sizes))| {
             let n = survey.vehicles[v].days.max(1) as f64;
             let k = allowed[v] as usize;
             VehicleBounds {
                 floor: floor
                     .into_iter()
                     .zip(gaps)
-                    .map(|(f, gaps)| {
+                    .zip(sizes)
+                    .map(|((f, gaps), sizes)| {
                         f.into_iter()
                             .zip(gaps)
-                            .map(|(x, mut gap)| {
+                            .zip(sizes)
+                            .map(|((x, mut gap), size)| {
                                 if k == 0 || !x.is_finite() {
                                     return x / n;
                                 }
@@ -274,7 +351,8 @@ pub fn bounds(
                                 gap.sort_by(|a, b| b.total_cmp(a));
                                 let less: f64 = gap.iter().take(k).sum();
                                 let y = x - less;
-                                (y - J_MARGIN * (x.abs() + less.abs())) / n
+                                let size = if objective.is_j() { x.abs() } else { size };
+                                (y - J_MARGIN * (size + less.abs())) / n
                             })
                             .collect()
                     })

@@ -4,9 +4,12 @@
 //! evaluating every design, and the proof ([`Certificate`]). docs/model.md, "Bounds for the
 //! certified fleet search", states what it rests on.
 //!
+//! Everything below holds for the objective the study ranks by: J, or −NPV (`--objective
+//! npv`), with "saving" the objective's value ([`super::vehicle::reference`]).
+//!
 //! 1. **Floors** ([`bound`]): per vehicle, generator option and (bank, count) unit, a floor
-//!    under the mean J of every share-feasible design of the unit (the fuel floor and the
-//!    day's energy balance), and its capex; no design is simulated.
+//!    under the mean cost (J, or −NPV) of every share-feasible design of the unit (the fuel
+//!    floor and the day's energy balance), and its capex; no design is simulated.
 //! 2. **Coarse rounds:** the coarse threshold lattice (every [`COARSE`]-th SOC_low and
 //!    SOC_high) of the units the bounds keep, in [`ROUNDS`]: each vehicle's lowest-floor
 //!    unit first, then the next two, four, eight and sixteen, then every unit still kept. A unit is ruled out for
@@ -33,12 +36,12 @@ pub mod subset;
 
 use super::acc::Finalise;
 use super::standard::StandardSums;
-use super::vehicle::{Sums, VehicleResult};
+use super::vehicle::{Sums, VehicleResult, reference};
 use crate::fleet::designs::{DesignSet, FleetDesigns};
 use crate::fleet::engine::{Consumer, EngineStats, Layout};
 use crate::fleet::survey::Survey;
 use crate::fleet::{Fleet, FleetError};
-use crate::optim::Score;
+use crate::optim::{Objective, Score};
 use crate::progress::Progress;
 use bound::{Unit, VehicleBounds, saving_ceiling};
 use serde::{Deserialize, Serialize};
@@ -128,12 +131,12 @@ pub struct Found {
     pub stats: EngineStats,
 }
 
-/// The pack's best generator option: feasible first, then the lowest mean J, the first among
-/// equals (the rule of [`Finalise::vehicle`]).
-fn pack_best(sums: &[Sums], days: u64, share: f64) -> (usize, Score) {
+/// The pack's best generator option: feasible first, then the lowest mean cost, the first
+/// among equals (the rule of [`Finalise::vehicle`]).
+fn pack_best(sums: &[Sums], days: u64, share: f64, o: Objective) -> (usize, Score) {
     let mut pack: Option<(usize, Score)> = None;
     for (g, s) in sums.iter().enumerate() {
-        let sc = s.score(days, share);
+        let sc = s.score(days, share, o);
         if pack.is_none_or(|(_, b)| sc.better_than(&b)) {
             pack = Some((g, sc));
         }
@@ -145,6 +148,7 @@ struct Run<'r, 'p> {
     fleet: &'r Fleet,
     survey: &'r Survey,
     designs: &'r FleetDesigns,
+    objective: Objective,
     options: Vec<usize>,
     evaluated: Evaluated,
     stats: EngineStats,
@@ -214,7 +218,7 @@ impl Run<'_, '_> {
     }
 
     /// Per vehicle and unit: whether the bounds keep the unit, given the designs evaluated
-    /// so far: its J floor is not above the vehicle's best feasible J, or its saving
+    /// so far: its cost floor is not above the vehicle's best feasible cost, or its value
     /// ceiling is above 0 and above the saving of every evaluated candidate with a smaller
     /// capex (docs/model.md, "Bounds for the certified fleet search").
     fn wanted(&self, units: &[Unit], b: &[VehicleBounds], share: f64) -> Vec<Vec<bool>> {
@@ -224,19 +228,20 @@ impl Run<'_, '_> {
             if s.days == 0 {
                 continue;
             }
-            let conv = s.conventional_cost_money();
+            let o = self.objective;
+            let conv = reference(o, s.conventional_cost_money());
             let mut best = f64::INFINITY;
             let mut cands: Vec<(f64, f64)> = Vec::new();
             for sums in self.evaluated[v].values() {
                 for x in sums {
-                    let sc = x.score(s.days, share);
+                    let sc = x.score(s.days, share, o);
                     if sc.feasible {
                         best = best.min(sc.cost);
                     }
                 }
-                let (gb, sc) = pack_best(sums, s.days, share);
+                let (gb, sc) = pack_best(sums, s.days, share, o);
                 if sc.feasible && conv - sc.cost > 0.0 {
-                    cands.push((sums[gb].initial_money, conv - sums[gb].mean_cost()));
+                    cands.push((sums[gb].initial_money, conv - sums[gb].cost(o)));
                 }
             }
             cands.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -287,7 +292,7 @@ impl Run<'_, '_> {
                 continue;
             }
             let w = fv.weight;
-            let conv = s.conventional_cost_money();
+            let conv = reference(self.objective, s.conventional_cost_money());
             for (k, u) in units.iter().enumerate() {
                 let Some(r) = self.unit_local(v, u) else {
                     continue;
@@ -297,7 +302,7 @@ impl Run<'_, '_> {
                     let p = p as usize;
                     match self.evaluated[v].get(&j) {
                         Some(sums) => {
-                            let (_, sc) = pack_best(sums, s.days, share);
+                            let (_, sc) = pack_best(sums, s.days, share, self.objective);
                             let saving = conv - sc.cost;
                             if sc.feasible && saving > 0.0 {
                                 exact[p] += w * saving;
@@ -328,12 +333,14 @@ pub fn certified(
     progress: &mut dyn Progress,
 ) -> Result<Found, FleetError> {
     let units = bound::units(designs);
-    let b = bound::bounds(fleet, designs, survey, &units, ctx.share, progress)?;
+    let o = ctx.objective;
+    let b = bound::bounds(fleet, designs, survey, &units, ctx.share, o, progress)?;
     let share = ctx.share;
     let mut run = Run {
         fleet,
         survey,
         designs,
+        objective: o,
         options: fleet.vehicles.iter().map(|v| v.generators.len()).collect(),
         evaluated: vec![BTreeMap::new(); fleet.vehicles.len()],
         stats: EngineStats::default(),
@@ -492,8 +499,13 @@ pub fn certified(
         .collect();
     let designs_evaluated: u64 = run.evaluated.iter().map(|e| e.len() as u64).sum();
     let designs_total: u64 = (0..fleet.vehicles.len()).map(|v| designs.count(v)).sum();
+    // What the statement calls the cost and the value (the J statement as it always was).
+    let (c, value) = match o {
+        Objective::J => ("J", "saving"),
+        Objective::Npv => ("−NPV", "NPV"),
+    };
     let statement = format!(
-        "exact: {designs_evaluated} of {designs_total} (vehicle, design) pairs evaluated; every other design is in a (bank, count) unit whose J floor (its initial cost plus, on each day, the cheaper of two usage points of the day's energy balance for a feasible day: the fuel of an engine that is off at every stop past the shutdown delay, plus the fuel or plug-in energy that must make up the service load the regen ceiling cannot, at the unit's mass and pack) is above the vehicle's best feasible J, and whose saving ceiling is at most 0 or at most the saving of an evaluated design with a lower capex; and every pack not evaluated on every vehicle has a fleet-saving ceiling below the standard pack's saving"
+        "exact: {designs_evaluated} of {designs_total} (vehicle, design) pairs evaluated; every other design is in a (bank, count) unit whose {c} floor (its initial cost plus, on each day, the cheaper of two usage points of the day's energy balance for a feasible day: the fuel of an engine that is off at every stop past the shutdown delay, plus the fuel or plug-in energy that must make up the service load the regen ceiling cannot, at the unit's mass and pack) is above the vehicle's best feasible {c}, and whose {value} ceiling is at most 0 or at most the {value} of an evaluated design with a lower capex; and every pack not evaluated on every vehicle has a fleet-{value} ceiling below the standard pack's {value}"
     );
     Ok(Found {
         vehicles,
