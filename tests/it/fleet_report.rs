@@ -234,3 +234,55 @@ fn fleet_bench_reports_rates() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--vehicles"));
 }
+
+#[test]
+fn fleet_run_by_npv_names_the_objective_and_shows_the_npv() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = manifest(dir.path(), URBAN);
+    let header = |out: &Path, f: &str| {
+        std::fs::read_to_string(out.join(f))
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap()
+            .to_string()
+    };
+    let params = |out: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join("params.json")).unwrap()).unwrap()
+    };
+    let npv = dir.path().join("npv");
+    let o = fleet_run(
+        &m,
+        &npv,
+        &["--objective", "npv", "--set", "economics.discount_rate=0.1"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(npv.join("report.md")).unwrap();
+    assert!(md.contains("**Objective: NPV at the discount rate"), "{md}");
+    assert!(md.contains("NPV at 10 % real"), "{md}");
+    assert!(md.contains("| NPV C$ |"), "{md}");
+    let p = params(&npv);
+    assert_eq!(p["config"]["objective"], "npv");
+    assert!(header(&npv, "frontier.csv").starts_with("budget_money,capex_money,npv_money,"));
+    assert!(header(&npv, "plan.csv").ends_with(",plan_npv_money,running_npv_money"));
+    assert!(header(&npv, "totals.csv").ends_with(",npv_money"));
+    // The default is J, and J's files name no objective, as before.
+    let j = dir.path().join("j");
+    let o = fleet_run(&m, &j, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(params(&j)["config"].get("objective").is_none());
+    assert!(header(&j, "frontier.csv").starts_with("budget_money,capex_money,saving_money,"));
+    assert!(
+        !std::fs::read_to_string(j.join("report.md"))
+            .unwrap()
+            .contains("Objective:")
+    );
+    // A bad name is refused with the flag and the names it takes.
+    let o = fleet_run(&m, &dir.path().join("bad"), &["--objective", "irr"]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("--objective") && e.contains("unknown objective `irr`, expected one of j, npv"),
+        "{e}"
+    );
+}
