@@ -165,7 +165,12 @@ pub fn blocks(s: &FleetStudy, generated: &str) -> Result<Vec<Block>> {
         Block::Table(tables::totals_table(s)),
         Block::Heading(2, "Each vehicle's best design".into()),
         Block::Paragraph(format!(
-            "Idle: the share of the (ignition-on) day standing still, where the conventional van idles. Best design: the lowest mean J feasible on the stated share of days; capex = batteries with tax, accessories and generator, and the economics' capital lines; payback = capex / net saving per year.{}",
+            "Idle: the share of the (ignition-on) day standing still, where the conventional van idles. Best design: the {} feasible on the stated share of days; capex = batteries with tax, accessories and generator, and the economics' capital lines; payback = capex / net saving per year.{}",
+            if verdict::by_npv(s) {
+                "highest mean NPV"
+            } else {
+                "lowest mean J"
+            },
             crate::report::format::capital_lines(&s.capital_lines_money, s.currency)
         )),
         Block::Table(tables::vehicles_table(s)),
