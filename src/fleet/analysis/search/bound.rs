@@ -45,20 +45,21 @@ use rayon::prelude::*;
 
 /// The cost floor under `objective` (J, or −NPV) of a design whose day burns at least
 /// `fuel_l_per_day`, takes at least `plug_in_kwh_per_day` overnight, whose conventional van
-/// burns `conventional_fuel_l_per_day` that day and whose design-only cost is
-/// `initial_money` (see the module documentation), money.
+/// burns `conventional_fuel_l_per_day` that day (of which `conventional_unit_fuel_l_per_day`
+/// in a separate service unit) and whose design-only cost is `initial_money` (see the module
+/// documentation), money.
 pub fn cost_floor(
     econ: &Economics,
     objective: Objective,
     fuel_l_per_day: f64,
-    conventional_fuel_l_per_day: f64,
+    conventional: (f64, f64),
     plug_in_kwh_per_day: f64,
     initial_money: f64,
 ) -> f64 {
     objective.plain_cost(&floor_costs(
         econ,
         fuel_l_per_day,
-        conventional_fuel_l_per_day,
+        conventional,
         plug_in_kwh_per_day,
         initial_money,
     ))
@@ -68,7 +69,7 @@ pub fn cost_floor(
 fn floor_costs(
     econ: &Economics,
     fuel_l_per_day: f64,
-    conventional_fuel_l_per_day: f64,
+    (conventional_fuel_l_per_day, conventional_unit_fuel_l_per_day): (f64, f64),
     plug_in_kwh_per_day: f64,
     initial_money: f64,
 ) -> Costs {
@@ -81,11 +82,12 @@ fn floor_costs(
         },
     };
     // No restart, payload or degradation either: each only adds cost (their prices are
-    // ≥ 0), so J and −NPV stay above the floor. The conventional fuel enters the NPV only
-    // (its fuel saving), never J.
+    // ≥ 0), so J and −NPV stay above the floor. The conventional fuel (and its separate
+    // unit's part) enters the NPV only (its fuel saving), never J.
     let usage = econ::Usage {
         fuel_l_per_day,
         conventional_fuel_l_per_day,
+        conventional_unit_fuel_l_per_day,
         plug_in_kwh_per_day,
         ..econ::Usage::default()
     };
@@ -218,7 +220,7 @@ pub fn day_floors(
     let initial = case.initial_cost(design);
     let floor = day_floor(case, m.mass_kg, acceptance_ceiling_w(case, &m));
     debug_assert_eq!(floor.fuel_l, fuel_floor_l(case, m.mass_kg));
-    let conv = case.conventional.fuel_l;
+    let conv = (case.conventional.fuel_l, case.conventional.unit_fuel_l);
     let lo = cost_floor(econ, objective, floor.fuel_l, conv, 0.0, initial);
     let hi = match feasible_usage_floors(case, &floor, &m) {
         Some(points) => {
