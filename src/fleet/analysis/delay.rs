@@ -8,7 +8,7 @@
 //! exact, or the exhaustive one). Each vehicle's own delay is a candidate too (one more pass
 //! when some vehicle's own delay is not in the list). Each vehicle takes the delay whose
 //! optimum ranks first (feasible first, then the lower cost; on a tie the shorter delay); a
-//! vehicle with no feasible design at any delay keeps its own. The caller then runs the
+//! vehicle with no feasible design at any delay keeps its own. "Cost" is the objective's (`--objective`: J, or −NPV). The caller then runs the
 //! analyses once more on the fleet [`choose`] returns, every vehicle at its chosen delay, so
 //! that the standard pack, the totals and the budget plan hold for the delays it says to set.
 //!
@@ -76,11 +76,9 @@ fn at_delay(fleet: &Fleet, delay_s: f64) -> Fleet {
     f
 }
 
+/// The optimum's ranking score under the study's objective (J or −NPV).
 fn score(b: &Option<DesignSummary>) -> Option<Score> {
-    b.as_ref().map(|d| Score {
-        cost: d.cost_money,
-        feasible: d.feasible,
-    })
+    b.as_ref().map(DesignSummary::score)
 }
 
 /// Searches `delays_s` (checked by the caller, e.g. [`crate::study::delay::check`]) with the

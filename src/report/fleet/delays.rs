@@ -6,6 +6,8 @@
 use super::verdict::entry_name;
 use crate::fleet::analysis::FleetStudy;
 use crate::fleet::analysis::delay::FleetDelays;
+use crate::fleet::analysis::vehicle::DesignSummary;
+use crate::optim::Objective;
 use crate::report::doc::{Block, Table};
 use crate::report::format::{amount, number};
 
@@ -41,7 +43,7 @@ fn answer(s: &FleetStudy, d: &FleetDelays) -> String {
         .filter_map(|v| {
             let own = v.own()?.best.as_ref().filter(|b| b.feasible)?;
             let chosen = v.chosen()?.best.as_ref()?;
-            Some(own.cost_money - chosen.cost_money)
+            Some(own.rank_cost() - chosen.rank_cost())
         })
         .sum();
     let tried = columns(d)
@@ -52,8 +54,8 @@ fn answer(s: &FleetStudy, d: &FleetDelays) -> String {
     let head = format!(
         "Each vehicle's optimum was found at idle shutdown delays of {tried} \
 (`vehicle.control.idle_shutdown_delay_s`; each vehicle's own among them, {} design-days in {} s), \
-and the rest of this report is at the delay each vehicle is set to: the lowest optimum cost, \
-feasible first, the shorter delay on a tie.",
+and the rest of this report is at the delay each vehicle is set to: the best optimum (the \
+objective's ranking, feasible first), the shorter delay on a tie.",
         number(d.design_days as f64, 0),
         number(d.seconds, 1)
     );
@@ -62,11 +64,23 @@ feasible first, the shorter delay on a tie.",
     } else {
         format!(
             "{head} {} of {} vehicle entries are best at another delay than their own, which \
-lowers their optima's cost by {} in all over the horizon.",
+{} their optima by {} in all over the horizon.",
             moved.len(),
             d.vehicles.len(),
+            match s.config.objective {
+                Objective::J => "lowers the J of",
+                Objective::Npv => "raises the NPV of",
+            },
             amount(gain, m)
         )
+    }
+}
+
+/// What the optimum is ranked by, as the table shows it: J, or the NPV itself.
+fn ranked(b: &DesignSummary) -> f64 {
+    match b.objective {
+        Objective::J => b.cost_money,
+        Objective::Npv => b.npv_money,
     }
 }
 
@@ -93,7 +107,7 @@ fn table(s: &FleetStudy, d: &FleetDelays) -> Table {
                     .best
                     .as_ref()
                     .filter(|b| b.feasible)
-                    .map_or("—".to_string(), |b| amount(b.cost_money, m)),
+                    .map_or("—".to_string(), |b| amount(ranked(b), m)),
             };
             row.push(cell);
         }
