@@ -33,6 +33,14 @@ pub struct CsvOptions {
     pub flexible: bool,
 }
 
+impl CsvOptions {
+    /// `#` comments, every row as wide as the header: the inputs' usual form.
+    pub const COMMENTED: CsvOptions = CsvOptions {
+        comments: true,
+        flexible: false,
+    };
+}
+
 impl<'a> CsvInput<'a> {
     /// Reads the header of `text` (fields trimmed); `file` names it in errors.
     pub fn new(file: &'a str, text: &'a str, options: CsvOptions) -> Result<Self, InputError> {
@@ -246,15 +254,7 @@ mod tests {
     #[test]
     fn rows_carry_their_lines_and_errors_name_file_line_field() {
         let text = "# note\na,b\n1,2\n\n3,x\n";
-        let mut c = CsvInput::new(
-            "f.csv",
-            text,
-            CsvOptions {
-                comments: true,
-                flexible: false,
-            },
-        )
-        .unwrap();
+        let mut c = CsvInput::new("f.csv", text, CsvOptions::COMMENTED).unwrap();
         assert_eq!(c.found(), "a,b");
         let b = c.require("b", "expected `b`").unwrap();
         assert_eq!(

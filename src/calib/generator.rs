@@ -48,14 +48,7 @@ pub fn load_bench(path: &Path) -> Result<Vec<BenchPoint>, InputError> {
 
 /// Parses bench CSV text; `file` names it in errors.
 pub fn parse_bench(file: &str, text: &str) -> Result<Vec<BenchPoint>, InputError> {
-    let mut rd = CsvInput::new(
-        file,
-        text,
-        CsvOptions {
-            comments: true,
-            flexible: false,
-        },
-    )?;
+    let mut rd = CsvInput::new(file, text, CsvOptions::COMMENTED)?;
     let expected = "expected speed_rpm, current_a, voltage_v and torque_nm or shaft_power_w";
     let (sc, ic, vc) = (
         rd.require("speed_rpm", expected)?,

@@ -144,14 +144,7 @@ impl Log {
 
     /// Parses log text; `file` names it in errors.
     pub fn parse(name: &str, file: &str, text: &str) -> Result<Log, InputError> {
-        let mut rd = CsvInput::new(
-            file,
-            text,
-            CsvOptions {
-                comments: true,
-                flexible: false,
-            },
-        )?;
+        let mut rd = CsvInput::new(file, text, CsvOptions::COMMENTED)?;
         let time_c = rd.require("time_s", "expected `time_s`")?;
         let (speed_c, speed_name, speed_k) = SPEEDS
             .iter()

@@ -163,23 +163,16 @@ impl Economics {
 
     /// The conventional van's fuel cost, money per day, from its fuel `fuel_l` (L/day), of
     /// which `unit_l` the separate service unit burnt: the van's litres at the fuel price,
-    /// the unit's at [`Economics::unit_fuel_price_per_l`] (`fuel_l·p` without a unit).
+    /// the unit's at [`Economics::unit_fuel_price_per_l`] (exactly `fuel_l·p` without a unit:
+    /// `x − 0 = x` and `x + 0·p_u = x` for finite prices).
     pub fn conventional_fuel_cost_per_day(&self, fuel_l: f64, unit_l: f64) -> f64 {
-        if unit_l == 0.0 {
-            fuel_l * self.fuel_price_per_l
-        } else {
-            (fuel_l - unit_l) * self.fuel_price_per_l + unit_l * self.unit_fuel_price_per_l()
-        }
+        (fuel_l - unit_l) * self.fuel_price_per_l + unit_l * self.unit_fuel_price_per_l()
     }
 
     /// The conventional van's tailpipe CO₂, kg per day, from the same litres: the van's at
     /// `co2_kg_per_l`, the unit's at `diesel_co2_kg_per_l`.
     pub fn conventional_co2_kg_per_day(&self, fuel_l: f64, unit_l: f64) -> f64 {
-        if unit_l == 0.0 {
-            fuel_l * self.co2_kg_per_l
-        } else {
-            (fuel_l - unit_l) * self.co2_kg_per_l + unit_l * self.diesel_co2_kg_per_l
-        }
+        (fuel_l - unit_l) * self.co2_kg_per_l + unit_l * self.diesel_co2_kg_per_l
     }
 
     /// The fuel price at which a saving over the horizon is zero, money/L, for a design that

@@ -8,7 +8,6 @@ use crate::fleet_analysis::{manifest, study};
 use raps::fleet::Fleet;
 use raps::fleet::analysis::delay::choose;
 use raps::fleet::analysis::{AnalysisConfig, Evaluate};
-use raps::fleet::survey;
 use raps::sweep::GridRequest;
 use std::process::Command;
 
@@ -128,7 +127,6 @@ fn each_vehicle_gets_the_delay_whose_optimum_ranks_first() {
         );
         assert_eq!(s.vehicles[v].optimum(), vd.chosen().unwrap().best.as_ref());
     }
-    let _ = survey::survey(&set, &mut ()).unwrap();
 }
 
 #[test]
