@@ -361,7 +361,12 @@ pub fn outcome_words(s: &Study, sc: &Scenario) -> String {
 /// The setting of a factor in words for the verdict: `the thesis-like idle fuel rate (2.58
 /// instead of 1.62 L/h standing with the reefer on: idle speed 650 rpm, engine resistance
 /// T_R 30.08 N·m)`. `default` is the day's default scenario.
-pub fn setting_words(f: Factor, sc: &Scenario, default: &Scenario) -> String {
+pub fn setting_words(
+    f: Factor,
+    sc: &Scenario,
+    default: &Scenario,
+    econ: &crate::econ::Economics,
+) -> String {
     let to: Vec<String> = sc
         .changes
         .iter()
@@ -389,9 +394,15 @@ instead of {was:.2} L/h standing with the reefer on)",
             crate::vehicle::ServiceDriveKind::Alternator.default_efficiency()
         ),
         Factor::SeparateUnit => format!(
-            "the baseline van's reefer run by a separate unit burning its own fuel ({now:.2} \
-instead of {was:.2} L/h standing with the reefer on, the unit's included, all at the van's fuel \
-price)"
+            "the baseline van's reefer run by a separate unit burning its own diesel ({now:.2} \
+instead of {was:.2} L/h standing with the reefer on, the unit's included; its litres at {})",
+            match econ.diesel_price_per_l {
+                Some(p) => format!(
+                    "the diesel price, {}",
+                    super::format::per_l(p, econ.money())
+                ),
+                None => "the van's fuel price, as the economics give no diesel price".into(),
+            }
         ),
         Factor::OverloadIgnored => "overload ignored".into(),
         Factor::AnchoredEngine => format!(

@@ -214,7 +214,7 @@ pub fn lever_sentence(s: &Study) -> Option<String> {
         "The conclusion hangs mostly on the {}: with {}, the best design {} (see \
 [{}](#{})).",
         f.name(),
-        setting_words(f, days[0].1, default),
+        setting_words(f, days[0].1, default, &s.params.economics),
         per_day.join(" and "),
         HEADING.to_lowercase(),
         super::doc::slug(HEADING)
